@@ -1,0 +1,2 @@
+//! `hairhandle` command line.
+fn main() {}

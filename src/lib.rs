@@ -1,0 +1,2 @@
+//! hairhandle: haptic hairstyling with Super-Helix hair strands.
+pub mod ida;
