@@ -1,0 +1,41 @@
+//! Strand dynamics: the DAE residual, its Jacobian, the mass matrix and the energies.
+//!
+//! [`StrandDynamics`] is the one interface that both the hand-written reference
+//! ([`Handwritten`]) and the generated solvers implement; the integrator and the haptic
+//! loop see only this trait. The equations are those of `docs/discretisation.md`.
+
+mod handwritten;
+
+
+pub use handwritten::{energy, Energy, Handwritten};
+
+
+use crate::model::StrandModel;
+use nalgebra::{DMatrix, Vector3};
+
+/// An external point force on the strand (the haptic contact).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointForce {
+    /// Arclength of the contact (m), clamped to `[0, L]`.
+    pub s: f64,
+    /// Force on the strand (N).
+    pub force: Vector3<f64>,
+}
+
+/// The equations of motion of one strand, `y = (q, v)`, `F(y, y') = 0` (length `4N`).
+pub trait StrandDynamics: Send {
+    /// The strand this solves.
+    fn model(&self) -> &StrandModel;
+    /// Sets or clears the contact force used by the following evaluations.
+    fn set_contact(&mut self, contact: Option<PointForce>);
+    /// The residual `F(y, y')` of `docs/discretisation.md`.
+    fn residual(&mut self, y: &[f64], yp: &[f64], res: &mut [f64]);
+    /// The iteration matrix `dF/dy + cj dF/dy'` (4N x 4N).
+    fn jacobian(&mut self, cj: f64, y: &[f64], yp: &[f64], jac: &mut DMatrix<f64>);
+    /// The mass matrix `M(q)` (2N x 2N), symmetric positive semi-definite.
+    fn mass_matrix(&mut self, q: &[f64], m: &mut DMatrix<f64>);
+    /// The generalized force `f(q, v)` with `F[2N..] = M v' - f` (length 2N).
+    fn forces(&mut self, q: &[f64], v: &[f64], f: &mut [f64]);
+    /// A short name for reports ("handwritten", "generated N=10 full", ...).
+    fn name(&self) -> String;
+}

@@ -1,0 +1,41 @@
+//! Haptic device layer, force safety, and haptic rendering (brush contact and the paper's force law).
+//!
+//! Layout:
+//! - [`HapticDevice`] is the one device trait; backends are [`DhdDevice`] (Force Dimension, vendor
+//!   library loaded at run time), [`SpaceMouse`] (HID 3D mouse, input only), [`VirtualDevice`]
+//!   (scripted strokes or externally driven), [`ReplayDevice`] (recorded session) and
+//!   [`RecordingDevice`] (test mock that logs every command).
+//! - [`SafeDevice`] wraps any backend; every force reaches a device through its [`ForceGuard`].
+//! - [`Brush`] + [`ContactTracker`] implement the stick / comb / detach state machine of
+//!   sec. 3.3, and [`haptic_force`] the law `F_hap = beta v_perp + f(gamma) v_par`.
+//!
+//! Sign convention used throughout: `F_hap` acts on the strand at the contact point; the device
+//! renders `-F_hap` (what the user feels). See [`ForceSplit::device_force`].
+
+mod brush;
+mod contact;
+mod device;
+// The DHD backend is the only FFI in this module: raw C calls into the vendor library.
+#[allow(unsafe_code)]
+mod dhd;
+mod force;
+mod hid;
+mod recording_device;
+mod safety;
+mod session;
+mod stroke;
+mod virtual_device;
+
+pub use self::brush::{closest_points_segments, Brush, Capsule};
+pub use self::contact::{Contact, ContactConfig, ContactEvent, ContactState, ContactTracker, Strand};
+pub use self::device::{DeviceError, DeviceInfo, DeviceSample, HapticDevice, Workspace, DETACH_BUTTON};
+pub use self::dhd::{DhdDevice, DhdOptions, DHD_LIB_ENV};
+pub use self::force::{haptic_force, split_velocity, ForceSplit, HapticCoefficients};
+pub use self::hid::{list_hid_devices, HidDeviceSummary, SpaceMouse, SPACE_MOUSE_VENDORS};
+pub use self::recording_device::{Command, CommandLog, RecordingDevice};
+pub use self::safety::{
+    limit_damping, Fault, ForceGuard, ForceRequest, GuardConfig, GuardOutcome, GuardStats, SafeDevice,
+};
+pub use self::session::{ReplayDevice, SessionError, SessionRecorder, SessionRecording};
+pub use self::stroke::{DetachEvent, StrokeError, StrokeScript, Waypoint};
+pub use self::virtual_device::{Clock, VirtualDevice};

@@ -1,0 +1,173 @@
+//! Super-Helix kinematics: centreline, material frame and their derivatives in `q`.
+//!
+//! Closed form of `docs/discretisation.md`, written once over any [`Real`] so that the
+//! same code gives values (`f64`), exact Jacobians (`Dual`) and time derivatives (`Jet2`).
+//! No special case at `|W| = 0`: see [`series`](super::series).
+
+use super::scalar::{Dual, Real, M3, V3};
+use super::series::abc;
+use super::strand::StrandModel;
+use nalgebra::{DMatrix, Matrix3, Vector3};
+
+/// Rotation `E(u)` and offset `P(u)` of a segment with twist `k0` and bend `k1` after local
+/// arclength `u`, both in the frame of the segment start.
+#[derive(Clone, Copy, Debug)]
+pub struct SegmentMap<S> {
+    /// `E(u) = I + a [w]x + b [w]x^2`, columns = material frame at `u`.
+    pub e: M3<S>,
+    /// `P(u) = u e0 + b w x e0 + c w x (w x e0)`, centreline offset.
+    pub p: V3<S>,
+    /// The coefficients `(a, b, c)` at `u`.
+    pub abc: (S, S, S),
+}
+
+/// The segment map at local arclength `u` (m); `k0`, `k1` in rad/m.
+pub fn segment_map<S: Real>(k0: S, k1: S, u: f64) -> SegmentMap<S> {
+    let x = k0 * k0 + k1 * k1;
+    let (fa, fb, fc) = abc(x.scale(u * u));
+    let (a, b, c) = (fa.scale(u), fb.scale(u * u), fc.scale(u * u * u));
+    let one = S::cst(1.0);
+    let e = M3([
+        [one - b * k1 * k1, b * k0 * k1, a * k1],
+        [b * k0 * k1, one - b * k0 * k0, -(a * k0)],
+        [-(a * k1), a * k0, one - b * x],
+    ]);
+    let p = V3([S::cst(u) - c * k1 * k1, c * k0 * k1, -(b * k1)]);
+    SegmentMap { e, p, abc: (a, b, c) }
+}
+
+/// Angular generator `g_j(u) = (u I + b [w]x + c [w]x^2) e_j` of coordinate `j` (0 twist,
+/// 1 bend) in the segment's start frame: `dE/dk_j E^T = [g_j]x`.
+pub fn generator<S: Real>(k0: S, k1: S, u: f64, b: S, c: S, j: usize) -> V3<S> {
+    let u = S::cst(u);
+    if j == 0 {
+        V3([u - c * k1 * k1, c * k0 * k1, -(b * k1)])
+    } else {
+        V3([c * k0 * k1, u - c * k0 * k0, b * k0])
+    }
+}
+
+/// Frame and position at the start of a segment, in world coordinates.
+#[derive(Clone, Copy, Debug)]
+pub struct Placement<S> {
+    /// Material frame, columns `n0, n1, n2`.
+    pub frame: M3<S>,
+    /// Centreline point (m).
+    pub point: V3<S>,
+}
+
+impl<S: Real> Placement<S> {
+    /// The root placement of `model`.
+    pub fn root(model: &StrandModel) -> Self {
+        let f = &model.root_frame;
+        Placement {
+            frame: M3::from_f64([
+                [f[(0, 0)], f[(0, 1)], f[(0, 2)]],
+                [f[(1, 0)], f[(1, 1)], f[(1, 2)]],
+                [f[(2, 0)], f[(2, 1)], f[(2, 2)]],
+            ]),
+            point: V3::from_f64([model.root[0], model.root[1], model.root[2]]),
+        }
+    }
+
+    /// This placement moved along a segment by `map`.
+    pub fn then(&self, map: &SegmentMap<S>) -> Self {
+        Placement { frame: self.frame.mul_m(&map.e), point: self.point + self.frame.mul_v(map.p) }
+    }
+}
+
+/// Placements at every segment start plus the tip (`N + 1` entries).
+pub fn placements<S: Real>(model: &StrandModel, q: &[S]) -> Vec<Placement<S>> {
+    placements_upto(model, q, model.segments())
+}
+
+/// Placements at the starts of the first `count` segments and the end of the last of them.
+fn placements_upto<S: Real>(model: &StrandModel, q: &[S], count: usize) -> Vec<Placement<S>> {
+    let mut out = Vec::with_capacity(count + 1);
+    out.push(Placement::root(model));
+    for (seg, &l) in model.lengths.iter().enumerate().take(count) {
+        let map = segment_map(q[2 * seg], q[2 * seg + 1], l);
+        let next = out[seg].then(&map);
+        out.push(next);
+    }
+    out
+}
+
+/// Placement (frame and point) at arclength `s` (clamped to `[0, L]`).
+pub fn placement_at<S: Real>(model: &StrandModel, q: &[S], s: f64) -> Placement<S> {
+    let (seg, u) = model.locate(s);
+    let start = placements_upto(model, q, seg)[seg];
+    start.then(&segment_map(q[2 * seg], q[2 * seg + 1], u))
+}
+
+/// Centreline point `r(s)` (m) and frame (columns `n0, n1, n2`) for plain `f64` states.
+pub fn centreline(model: &StrandModel, q: &[f64], s: f64) -> (Vector3<f64>, Matrix3<f64>) {
+    let p = placement_at(model, q, s);
+    let f = p.frame.values();
+    (Vector3::from(p.point.values()), Matrix3::from_fn(|i, j| f[i][j]))
+}
+
+/// Centreline points at `per_segment` equally spaced points per segment plus the tip.
+pub fn polyline(model: &StrandModel, q: &[f64], per_segment: usize) -> Vec<Vector3<f64>> {
+    let starts = placements(model, q);
+    let mut pts = Vec::with_capacity(model.segments() * per_segment + 1);
+    for (seg, &l) in model.lengths.iter().enumerate() {
+        for i in 0..per_segment {
+            let u = l * i as f64 / per_segment as f64;
+            let p = starts[seg].then(&segment_map(q[2 * seg], q[2 * seg + 1], u));
+            pts.push(Vector3::from(p.point.values()));
+        }
+    }
+    pts.push(Vector3::from(starts[model.segments()].point.values()));
+    pts
+}
+
+/// `J(s) = dr/dq` (3 x 2N) at arclength `s`, exact (one dual pass per column).
+pub fn point_jacobian(model: &StrandModel, q: &[f64], s: f64) -> DMatrix<f64> {
+    let n = q.len();
+    let mut jac = DMatrix::zeros(3, n);
+    let (seg, _) = model.locate(s);
+    // Coordinates beyond the segment holding s do not move r(s).
+    for col in 0..(2 * seg + 2).min(n) {
+        let qd: Vec<Dual<f64>> = seeded(q, col);
+        let r = placement_at(model, &qd, s).point;
+        for i in 0..3 {
+            jac[(i, col)] = r.0[i].eps;
+        }
+    }
+    jac
+}
+
+/// `d J / d q_b` at `s` for every `b`: entry `[b]` is the 3 x 2N matrix `d^2 r / dq dq_b`.
+pub fn point_jacobian_derivative(model: &StrandModel, q: &[f64], s: f64) -> Vec<DMatrix<f64>> {
+    let n = q.len();
+    (0..n)
+        .map(|b| {
+            let mut m = DMatrix::zeros(3, n);
+            for col in 0..n {
+                let qd: Vec<Dual<Dual<f64>>> = q
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &x)| {
+                        let outer = if i == b { 1.0 } else { 0.0 };
+                        let inner = if i == col { 1.0 } else { 0.0 };
+                        Dual::new(Dual::new(x, inner), Dual::new(outer, 0.0))
+                    })
+                    .collect();
+                let r = placement_at(model, &qd, s).point;
+                for i in 0..3 {
+                    m[(i, col)] = r.0[i].eps.eps;
+                }
+            }
+            m
+        })
+        .collect()
+}
+
+/// `q` as duals with derivative 1 in coordinate `col` and 0 elsewhere.
+pub fn seeded(q: &[f64], col: usize) -> Vec<Dual<f64>> {
+    q.iter()
+        .enumerate()
+        .map(|(i, &x)| Dual::new(x, if i == col { 1.0 } else { 0.0 }))
+        .collect()
+}

@@ -1,0 +1,171 @@
+//! Parameters of one strand, SI units, and their validation.
+
+use super::hair_type::HairType;
+use nalgebra::{Matrix3, Vector3};
+
+/// Everything that defines one Super-Helix strand (see `docs/discretisation.md`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StrandModel {
+    /// Segment lengths `l_Q` (m), root to tip.
+    pub lengths: Vec<f64>,
+    /// Mass per unit length `rhoA` (kg/m).
+    pub rho_a: f64,
+    /// Bending stiffness about the major axis `EI` (N m^2).
+    pub ei: f64,
+    /// Torsional stiffness `GJ` (N m^2).
+    pub gj: f64,
+    /// Internal friction `gamma` (N m^2 s): `D = 1/2 sum l_Q gamma |k'_Q|^2`.
+    pub gamma: f64,
+    /// Air drag `nu` (N s/m^2): force per length is `-nu r'`.
+    pub nu: f64,
+    /// Cross-section rotational inertia per length `rhoI` (kg m); 0 leaves twist of a
+    /// straight strand without inertia (a singular mass matrix).
+    pub rho_i: f64,
+    /// Gravitational acceleration (m/s^2).
+    pub gravity: Vector3<f64>,
+    /// Rest twist and bend, `2N` entries `(k0r_Q, k1r_Q)` (rad/m).
+    pub rest: Vec<f64>,
+    /// Root position `r0` (m).
+    pub root: Vector3<f64>,
+    /// Root material frame, columns `n0` (tangent), `n1` (major axis), `n2`.
+    pub root_frame: Matrix3<f64>,
+    /// Gauss-Legendre points per segment.
+    pub quadrature: usize,
+}
+
+/// What is wrong with a [`StrandModel`].
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ModelError {
+    /// A strand needs at least one segment.
+    #[error("a strand needs at least one segment")]
+    NoSegments,
+    /// A parameter is not finite or out of its range.
+    #[error("{name} = {value} is invalid: {why}")]
+    Invalid {
+        /// The parameter.
+        name: String,
+        /// Its value.
+        value: f64,
+        /// The rule it breaks.
+        why: &'static str,
+    },
+    /// The rest curvature has the wrong length.
+    #[error("rest curvature has {got} entries, expected 2 per segment = {expected}")]
+    RestLength {
+        /// Entries given.
+        got: usize,
+        /// Entries expected.
+        expected: usize,
+    },
+}
+
+/// Largest supported Gauss-Legendre order.
+pub const MAX_QUADRATURE: usize = 8;
+
+impl StrandModel {
+    /// A strand of `hair` fibre, length `length` (m), `n` equal segments, hanging along
+    /// `n0 = -z` from the origin under standard gravity, straight at rest, with light
+    /// internal friction and air drag.
+    pub fn uniform(hair: HairType, length: f64, n: usize) -> Self {
+        let p = hair.properties();
+        StrandModel {
+            lengths: vec![length / n as f64; n],
+            rho_a: p.rho_a,
+            ei: p.ei,
+            gj: p.gj,
+            gamma: 1e-11,
+            nu: 1e-5,
+            rho_i: 0.0,
+            gravity: Vector3::new(0.0, 0.0, -9.81),
+            rest: vec![0.0; 2 * n],
+            root: Vector3::zeros(),
+            root_frame: Matrix3::new(0.0, 1.0, 0.0, 0.0, 0.0, 1.0, -1.0, 0.0, 0.0),
+            quadrature: 4,
+        }
+    }
+
+    /// Number of segments `N`.
+    pub fn segments(&self) -> usize {
+        self.lengths.len()
+    }
+
+    /// Number of generalized coordinates `2N`.
+    pub fn dofs(&self) -> usize {
+        2 * self.lengths.len()
+    }
+
+    /// Total length `L` (m).
+    pub fn length(&self) -> f64 {
+        self.lengths.iter().sum()
+    }
+
+    /// Arclength at the start of each segment, plus `L` at the end (`N + 1` entries).
+    pub fn segment_starts(&self) -> Vec<f64> {
+        let mut s = Vec::with_capacity(self.lengths.len() + 1);
+        s.push(0.0);
+        for l in &self.lengths {
+            s.push(s.last().copied().unwrap_or(0.0) + l);
+        }
+        s
+    }
+
+    /// The segment holding arclength `s` and the local arclength in it; `s` is clamped to
+    /// `[0, L]` and `s = L` belongs to the last segment.
+    pub fn locate(&self, s: f64) -> (usize, f64) {
+        let mut start = 0.0;
+        let last = self.lengths.len() - 1;
+        for (q, &l) in self.lengths.iter().enumerate() {
+            if s < start + l || q == last {
+                return (q, (s - start).clamp(0.0, l));
+            }
+            start += l;
+        }
+        (last, 0.0)
+    }
+
+    /// Stiffness diagonal `K = diag(l_Q GJ, l_Q EI)` (N m^2 * m).
+    pub fn stiffness(&self) -> Vec<f64> {
+        self.lengths.iter().flat_map(|l| [l * self.gj, l * self.ei]).collect()
+    }
+
+    /// Checks every parameter; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if self.lengths.is_empty() {
+            return Err(ModelError::NoSegments);
+        }
+        let bad = |name: String, value: f64, why| Err(ModelError::Invalid { name, value, why });
+        for (q, &l) in self.lengths.iter().enumerate() {
+            if !(l.is_finite() && l > 0.0) {
+                return bad(format!("segment length {q}"), l, "must be finite and > 0");
+            }
+        }
+        for (name, v) in [("rho_a", self.rho_a), ("ei", self.ei), ("gj", self.gj)] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(name.into(), v, "must be finite and > 0");
+            }
+        }
+        for (name, v) in [("gamma", self.gamma), ("nu", self.nu), ("rho_i", self.rho_i)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(name.into(), v, "must be finite and >= 0");
+            }
+        }
+        if self.rest.len() != self.dofs() {
+            return Err(ModelError::RestLength { got: self.rest.len(), expected: self.dofs() });
+        }
+        let vectors = [("gravity", self.gravity.as_slice()), ("root", self.root.as_slice())];
+        for (name, v) in vectors.into_iter().chain([("rest", self.rest.as_slice())]) {
+            if let Some((i, &x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+                return bad(format!("{name}[{i}]"), x, "must be finite");
+            }
+        }
+        let f = &self.root_frame;
+        let err = (f.transpose() * f - Matrix3::identity()).abs().max();
+        if !err.is_finite() || err > 1e-9 || f.determinant() < 0.0 {
+            return bad("root_frame".into(), err, "must be a rotation (orthonormal, det +1)");
+        }
+        if !(1..=MAX_QUADRATURE).contains(&self.quadrature) {
+            return bad("quadrature".into(), self.quadrature as f64, "must be 1..=8 points");
+        }
+        Ok(())
+    }
+}
