@@ -79,7 +79,8 @@ impl StrandModel {
             gravity: Vector3::new(0.0, 0.0, -9.81),
             rest: vec![0.0; 2 * n],
             root: Vector3::zeros(),
-            root_frame: Matrix3::new(0.0, 1.0, 0.0, 0.0, 0.0, 1.0, -1.0, 0.0, 0.0),
+            // Columns n0 = -z (hanging down), n1 = x, n2 = n0 x n1 = -y.
+            root_frame: Matrix3::new(0.0, 1.0, 0.0, 0.0, 0.0, -1.0, -1.0, 0.0, 0.0),
             quadrature: 4,
         }
     }
@@ -167,5 +168,36 @@ impl StrandModel {
             return bad("quadrature".into(), self.quadrature as f64, "must be 1..=8 points");
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_validate_and_bad_values_are_named() {
+        let m = StrandModel::uniform(HairType::H1, 0.1, 10);
+        assert_eq!(m.validate(), Ok(()));
+        let mut bad = m.clone();
+        bad.lengths[3] = -0.01;
+        assert!(bad.validate().unwrap_err().to_string().contains("segment length 3"));
+        let mut bad = m.clone();
+        bad.root_frame[(0, 0)] = f64::NAN;
+        assert!(bad.validate().unwrap_err().to_string().contains("root_frame"));
+        let mut bad = m;
+        bad.rest.pop();
+        assert!(matches!(bad.validate(), Err(ModelError::RestLength { got: 19, expected: 20 })));
+    }
+
+    #[test]
+    fn locate_finds_segment_and_local_arclength() {
+        let m = StrandModel::uniform(HairType::H1, 0.1, 4);
+        assert_eq!(m.locate(0.0), (0, 0.0));
+        let (q, u) = m.locate(0.06);
+        assert_eq!(q, 2);
+        assert!((u - 0.01).abs() < 1e-15);
+        assert_eq!(m.locate(0.1).0, 3);
+        assert_eq!(m.locate(0.5), (3, 0.025));
     }
 }
