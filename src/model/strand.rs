@@ -161,7 +161,7 @@ impl StrandModel {
         }
         let f = &self.root_frame;
         let err = (f.transpose() * f - Matrix3::identity()).abs().max();
-        if !err.is_finite() || err > 1e-9 || f.determinant() < 0.0 {
+        if f.iter().any(|x| !x.is_finite()) || err > 1e-9 || f.determinant() < 0.0 {
             return bad("root_frame".into(), err, "must be a rotation (orthonormal, det +1)");
         }
         if !(1..=MAX_QUADRATURE).contains(&self.quadrature) {
