@@ -1,0 +1,76 @@
+//! Scene parsing: the shipped scenes load; malformed ones give errors that name the field
+//! and the line, and never panic.
+
+use hairhandle::scene::{Scene, SceneError};
+
+const GOOD: &str = r#"
+[simulation]
+duration = 1.0
+output_interval = 0.1
+
+[[strand]]
+hair = "H1"
+length = 0.1
+segments = 4
+"#;
+
+#[test]
+fn shipped_scenes_load() {
+    for name in ["hanging", "cantilever", "curly", "wisp"] {
+        let path = format!("{}/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+        let scene = Scene::load(std::path::Path::new(&path)).unwrap_or_else(|e| panic!("{e}"));
+        assert!(!scene.strands.is_empty());
+    }
+    let wisp = Scene::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/wisp.toml"))).unwrap();
+    assert_eq!(wisp.strands.len(), 20);
+}
+
+fn error(text: &str) -> String {
+    match Scene::parse(text, "test.toml") {
+        Ok(_) => panic!("accepted a bad scene:\n{text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn malformed_scenes_name_field_and_line() {
+    assert!(Scene::parse(GOOD, "good").is_ok());
+    // Missing field.
+    let e = error(&GOOD.replace("segments = 4\n", ""));
+    assert!(e.contains("segments"), "{e}");
+    // Wrong type: toml reports the line.
+    let e = error(&GOOD.replace("length = 0.1", "length = \"long\""));
+    assert!(e.contains("line 8") && e.contains("length"), "{e}");
+    // Unknown field is an error, not ignored.
+    let e = error(&GOOD.replace("segments = 4", "segments = 4\ncolour = \"red\""));
+    assert!(e.contains("colour"), "{e}");
+    // Negative length, zero segments, NaN: validation with line numbers.
+    let e = error(&GOOD.replace("length = 0.1", "length = -0.1"));
+    assert!(e.contains("line 8") && e.contains("strand[0].length"), "{e}");
+    let e = error(&GOOD.replace("segments = 4", "segments = 0"));
+    assert!(e.contains("line 9") && e.contains("strand[0].segments"), "{e}");
+    let e = error(&GOOD.replace("duration = 1.0", "duration = nan"));
+    assert!(e.contains("line 3") && e.contains("simulation.duration"), "{e}");
+    let e = error(&GOOD.replace("\"H1\"", "\"H7\""));
+    assert!(e.contains("unknown hair type"), "{e}");
+    let e = error(&format!("{GOOD}direction = [1.0, 0.0, 0.0]\nmajor_axis = [2.0, 0.0, 0.0]\n"));
+    assert!(e.contains("major_axis") && e.contains("parallel"), "{e}");
+    let e = error(&GOOD.replace("[[strand]]\nhair = \"H1\"\nlength = 0.1\nsegments = 4\n", ""));
+    assert!(e.contains("strand"), "{e}");
+    // Syntax error.
+    let e = error("[simulation\nduration = 1");
+    assert!(e.contains("line 1"), "{e}");
+}
+
+#[test]
+fn missing_file_is_an_io_error() {
+    assert!(matches!(Scene::load(std::path::Path::new("/no/such/scene.toml")), Err(SceneError::Io { .. })));
+}
+
+#[test]
+fn presets_produce_the_documented_rest_shapes() {
+    let curly = Scene::parse(&format!("{GOOD}rest = \"curly\"\nrest_twist = 10.0\n"), "c").unwrap();
+    assert_eq!(&curly.strands[0].0.rest[..2], &[10.0, 200.0]);
+    let wavy = Scene::parse(&format!("{GOOD}rest = \"wavy\"\n"), "w").unwrap();
+    assert_eq!(&wavy.strands[0].0.rest[..4], &[0.0, 40.0, 0.0, -40.0]);
+}
