@@ -2,21 +2,25 @@
 
 use nalgebra::{Isometry3, Point3};
 
-/// A capsule: every point within `radius` [m] of the segment `a`–`b` [m].
+/// A capsule: every point within `radius` (m) of the segment `a`–`b` (m).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Capsule {
-    /// First end of the axis [m].
+    /// First end of the axis (m).
     pub a: Point3<f64>,
-    /// Second end of the axis [m].
+    /// Second end of the axis (m).
     pub b: Point3<f64>,
-    /// Radius [m].
+    /// Radius (m).
     pub radius: f64,
 }
 
 impl Capsule {
     /// This capsule moved by `pose`.
     pub fn transformed(&self, pose: &Isometry3<f64>) -> Capsule {
-        Capsule { a: pose * self.a, b: pose * self.b, radius: self.radius }
+        Capsule {
+            a: pose * self.a,
+            b: pose * self.b,
+            radius: self.radius,
+        }
     }
 
     /// Point on the axis at parameter `u` in [0, 1] (0 = `a`).
@@ -57,7 +61,11 @@ pub fn closest_points_segments(
     let b = d1.dot(&d2);
     let denom = a * e - b * b;
     // Parallel segments (denom ~ 0): any u works; pick 0 and let the clamping below fix w.
-    let mut u = if denom > 1e-12 * a * e { ((b * f - c * e) / denom).clamp(0.0, 1.0) } else { 0.0 };
+    let mut u = if denom > 1e-12 * a * e {
+        ((b * f - c * e) / denom).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let mut w = (b * u + f) / e;
     if w < 0.0 {
         w = 0.0;
@@ -69,22 +77,22 @@ pub fn closest_points_segments(
     (u, w)
 }
 
-/// A comb-like brush in its own tool frame [m].
+/// A comb-like brush in its own tool frame (m).
 ///
 /// Tool frame: the origin is the tool point (the device end-effector position); the teeth sit
 /// in a row along +x/-x centred on the origin and point along -z; the handle runs along +x
 /// from the end of the row. Only the teeth collide with hair; the handle is for drawing.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Brush {
-    /// Handle (including the spine that carries the teeth), tool frame [m].
+    /// Handle (including the spine that carries the teeth), tool frame (m).
     pub handle: Capsule,
-    /// Teeth, tool frame [m], ordered along +x.
+    /// Teeth, tool frame (m), ordered along +x.
     pub teeth: Vec<Capsule>,
 }
 
 impl Brush {
-    /// A comb with `n_teeth` teeth `spacing` [m] apart, each `tooth_length` [m] long with
-    /// radius `tooth_radius` [m], and a handle `handle_length` [m] long.
+    /// A comb with `n_teeth` teeth `spacing` (m) apart, each `tooth_length` (m) long with
+    /// radius `tooth_radius` (m), and a handle `handle_length` (m) long.
     pub fn comb(
         n_teeth: usize,
         spacing: f64,

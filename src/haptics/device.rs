@@ -7,25 +7,25 @@ use std::path::PathBuf;
 /// first button of a 3D mouse, and the default of stroke files' `[[detach]]` events).
 pub const DETACH_BUTTON: u32 = 1;
 
-/// Reachable region of the device end effector, in device coordinates [m].
+/// Reachable region of the device end effector, in device coordinates (m).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Workspace {
-    /// Ball of `radius` [m] around the device origin (CHAI3D's `m_workspaceRadius`).
+    /// Ball of `radius` (m) around the device origin (CHAI3D's `m_workspaceRadius`).
     Sphere {
-        /// Radius [m].
+        /// Radius (m).
         radius: f64,
     },
-    /// Axis-aligned box between `min` and `max` [m].
+    /// Axis-aligned box between `min` and `max` (m).
     Box {
-        /// Lower corner [m].
+        /// Lower corner (m).
         min: Point3<f64>,
-        /// Upper corner [m].
+        /// Upper corner (m).
         max: Point3<f64>,
     },
 }
 
 impl Workspace {
-    /// Radius [m] of the smallest origin-centred ball that holds the workspace.
+    /// Radius (m) of the smallest origin-centred ball that holds the workspace.
     pub fn bounding_radius(&self) -> f64 {
         match *self {
             Workspace::Sphere { radius } => radius,
@@ -33,7 +33,7 @@ impl Workspace {
         }
     }
 
-    /// Whether `p` [m] lies in the workspace (boundary included).
+    /// Whether `p` (m) lies in the workspace (boundary included).
     pub fn contains(&self, p: &Point3<f64>) -> bool {
         match *self {
             Workspace::Sphere { radius } => p.coords.norm() <= radius,
@@ -47,11 +47,11 @@ impl Workspace {
 pub struct DeviceInfo {
     /// Human-readable model name, e.g. `"omega.3"`.
     pub name: String,
-    /// Largest force magnitude the device may be commanded [N] (0 when it has no actuators).
+    /// Largest force magnitude the device may be commanded (N) (0 when it has no actuators).
     pub max_force: f64,
-    /// Largest damping the device renders passively (stably) [N s/m].
+    /// Largest damping the device renders passively (stably) (N s/m).
     pub max_damping: f64,
-    /// Reachable region [m].
+    /// Reachable region (m).
     pub workspace: Workspace,
     /// Whether the device has force actuators. `false` for input-only devices.
     pub has_force: bool,
@@ -80,11 +80,11 @@ impl DeviceInfo {
 /// One reading of the device.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DeviceSample {
-    /// Time of the reading [s] on the device's own clock (since open, or script time).
+    /// Time of the reading (s) on the device's own clock (since open, or script time).
     pub time: f64,
-    /// End-effector position [m] in device coordinates.
+    /// End-effector position (m) in device coordinates.
     pub position: Point3<f64>,
-    /// End-effector velocity [m/s]; `None` when the device does not sense or estimate it
+    /// End-effector velocity (m/s); `None` when the device does not sense or estimate it
     /// (never a made-up zero: a zero velocity means "standing still").
     pub velocity: Option<Vector3<f64>>,
     /// Pressed buttons, bit i = button i (see [`DETACH_BUTTON`]).
@@ -103,7 +103,9 @@ impl DeviceSample {
 #[non_exhaustive]
 pub enum DeviceError {
     /// The Force Dimension vendor library could not be loaded.
-    #[error("Force Dimension DHD library not found (tried {tried}); set HAIRHANDLE_DHD_LIB to its path")]
+    #[error(
+        "Force Dimension DHD library not found (tried {tried}); set HAIRHANDLE_DHD_LIB to its path"
+    )]
     LibraryNotFound {
         /// Every candidate that was tried, with the loader's reason for the last one.
         tried: String,
@@ -149,7 +151,7 @@ pub enum DeviceError {
     NoForceOutput {
         /// Device name.
         device: String,
-        /// Magnitude of the refused force [N].
+        /// Magnitude of the refused force (N).
         magnitude: f64,
     },
     /// The HID layer failed.
@@ -171,7 +173,7 @@ pub trait HapticDevice {
     fn info(&self) -> &DeviceInfo;
     /// Reads the current state.
     fn read(&mut self) -> Result<DeviceSample, DeviceError>;
-    /// Commands the force `f` [N] (device coordinates) on the end effector, i.e. what the user
+    /// Commands the force `f` (N) (device coordinates) on the end effector, i.e. what the user
     /// feels. Backends send it as given; limiting is [`crate::haptics::ForceGuard`]'s job.
     fn set_force(&mut self, f: Vector3<f64>) -> Result<(), DeviceError>;
     /// Switches the force actuators on or off. Off must leave the end effector free.

@@ -8,16 +8,16 @@ use nalgebra::Vector3;
 /// numbers lives with the hair-type data, not here.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HapticCoefficients {
-    /// `beta` [N s/m]: resistance to moving the tool across the strand (perpendicular to the
+    /// `beta` (N s/m): resistance to moving the tool across the strand (perpendicular to the
     /// tangent); "directly related to the bending stiffness".
     pub beta: f64,
-    /// `f(gamma)` [N s/m]: resistance to sliding the tool along the strand (parallel to the
+    /// `f(gamma)` (N s/m): resistance to sliding the tool along the strand (parallel to the
     /// tangent); a function of the internal friction coefficient gamma.
     pub friction: f64,
 }
 
 impl HapticCoefficients {
-    /// Largest damping [N s/m] of the law, i.e. the spectral norm of the damping matrix
+    /// Largest damping (N s/m) of the law, i.e. the spectral norm of the damping matrix
     /// `B = beta (I - n n^T) + f n n^T`, whose eigenvalues are `beta` (twice) and `f`.
     /// Non-finite coefficients give `f64::INFINITY` so that limits treat them as unsafe.
     pub fn effective_damping(&self) -> f64 {
@@ -29,26 +29,29 @@ impl HapticCoefficients {
 
     /// Both coefficients multiplied by `s`.
     pub fn scaled(&self, s: f64) -> Self {
-        HapticCoefficients { beta: self.beta * s, friction: self.friction * s }
+        HapticCoefficients {
+            beta: self.beta * s,
+            friction: self.friction * s,
+        }
     }
 }
 
 /// The force law evaluated at one contact, split into its two parts.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ForceSplit {
-    /// `beta * v_perp` [N], on the strand.
+    /// `beta * v_perp` (N), on the strand.
     pub perpendicular: Vector3<f64>,
-    /// `f(gamma) * v_par` [N], on the strand.
+    /// `f(gamma) * v_par` (N), on the strand.
     pub parallel: Vector3<f64>,
 }
 
 impl ForceSplit {
-    /// `F_hap` [N]: the force applied to the strand at the contact.
+    /// `F_hap` (N): the force applied to the strand at the contact.
     pub fn on_strand(&self) -> Vector3<f64> {
         self.perpendicular + self.parallel
     }
 
-    /// `-F_hap` [N]: the reaction the device renders, i.e. what the user feels.
+    /// `-F_hap` (N): the reaction the device renders, i.e. what the user feels.
     pub fn device_force(&self) -> Vector3<f64> {
         -self.on_strand()
     }
@@ -70,7 +73,7 @@ pub fn split_velocity(v: &Vector3<f64>, tangent: &Vector3<f64>) -> (Vector3<f64>
 
 /// Evaluates `F_hap = beta * v_perp + f(gamma) * v_par`.
 ///
-/// `v_rel` [m/s] is the tool velocity relative to the strand material at the contact (tool
+/// `v_rel` (m/s) is the tool velocity relative to the strand material at the contact (tool
 /// velocity minus strand velocity there); `tangent` is the strand tangent `n0` at the contact.
 pub fn haptic_force(
     coefficients: &HapticCoefficients,
@@ -78,5 +81,8 @@ pub fn haptic_force(
     tangent: &Vector3<f64>,
 ) -> ForceSplit {
     let (par, perp) = split_velocity(v_rel, tangent);
-    ForceSplit { perpendicular: perp * coefficients.beta, parallel: par * coefficients.friction }
+    ForceSplit {
+        perpendicular: perp * coefficients.beta,
+        parallel: par * coefficients.friction,
+    }
 }

@@ -27,14 +27,21 @@ mod stroke;
 mod virtual_device;
 
 pub use self::brush::{closest_points_segments, Brush, Capsule};
-pub use self::contact::{Contact, ContactConfig, ContactEvent, ContactState, ContactTracker, Strand};
-pub use self::device::{DeviceError, DeviceInfo, DeviceSample, HapticDevice, Workspace, DETACH_BUTTON};
+pub use self::contact::{
+    Contact, ContactConfig, ContactEvent, ContactState, ContactTracker, DetachReason, Strand,
+};
+pub use self::device::{
+    DeviceError, DeviceInfo, DeviceSample, HapticDevice, Workspace, DETACH_BUTTON,
+};
 pub use self::dhd::{DhdDevice, DhdOptions, DHD_LIB_ENV};
 pub use self::force::{haptic_force, split_velocity, ForceSplit, HapticCoefficients};
-pub use self::hid::{list_hid_devices, HidDeviceSummary, SpaceMouse, SPACE_MOUSE_VENDORS};
+pub use self::hid::{
+    list_hid_devices, HidDeviceSummary, SpaceMouse, SpaceMouseReport, SPACE_MOUSE_VENDORS,
+};
 pub use self::recording_device::{Command, CommandLog, RecordingDevice};
 pub use self::safety::{
-    limit_damping, Fault, ForceGuard, ForceRequest, GuardConfig, GuardOutcome, GuardStats, SafeDevice,
+    limit_damping, Fault, ForceGuard, ForceRequest, GuardConfig, GuardOutcome, GuardStats,
+    SafeDevice,
 };
 pub use self::session::{ReplayDevice, SessionError, SessionRecorder, SessionRecording};
 pub use self::stroke::{DetachEvent, StrokeError, StrokeScript, Waypoint};
