@@ -1,4 +1,9 @@
 //! hairhandle: haptic hairstyling with Super-Helix hair strands.
 pub mod model;
 pub mod dynamics;
+pub mod scene;
+pub mod simulation;
+pub mod statics;
+pub mod validation;
 pub mod ida;
+pub mod haptics;

@@ -5,9 +5,11 @@
 //! loop see only this trait. The equations are those of `docs/discretisation.md`.
 
 mod handwritten;
+mod problem;
 
 
 pub use handwritten::{energy, Energy, Handwritten};
+pub use problem::StrandProblem;
 
 
 use crate::model::StrandModel;
