@@ -381,15 +381,19 @@ pub fn rest_curvature(shape: RestShape, n: usize, twist: Option<f64>, bend: Opti
     }
 }
 
-/// The rotation with `n0 = direction`, `n1` = `major` made orthogonal (or any orthogonal
-/// axis when `major` is absent); `None` if they are parallel.
+/// The rotation with `n0 = direction` and `n1` = `major` made orthogonal; `None` if they
+/// are parallel. Without `major`, `n1` is horizontal (`z x n0`, or `x` for a vertical
+/// strand), so that `n2` lies in the vertical plane through the tangent and gravity bends
+/// the strand: the model bends only about `n1`, and a strand whose `n1` lies in the plane
+/// of gravity and tangent sits in an equilibrium that only twisting could leave.
 pub fn root_frame(direction: Vector3<f64>, major: Option<Vector3<f64>>) -> Option<Matrix3<f64>> {
     let n0 = direction.normalize();
     let guess = major.unwrap_or_else(|| {
-        if n0.x.abs() < 0.9 {
-            Vector3::x()
+        let horizontal = Vector3::z().cross(&n0);
+        if horizontal.norm() > 1e-6 {
+            horizontal
         } else {
-            Vector3::y()
+            Vector3::x()
         }
     });
     let n1 = guess - n0 * n0.dot(&guess);
