@@ -5,5 +5,6 @@ pub mod scene;
 pub mod simulation;
 pub mod statics;
 pub mod validation;
+pub mod output;
 pub mod ida;
 pub mod haptics;
