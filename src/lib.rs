@@ -8,3 +8,4 @@ pub mod validation;
 pub mod output;
 pub mod ida;
 pub mod haptics;
+pub mod solver;

@@ -1,0 +1,88 @@
+//! Generated vs hand-written strand dynamics: residual and Jacobian per segment count.
+//!
+//! `cargo bench --bench generated_vs_handwritten` (add `-- residual/10` to filter). The model
+//! is a full-feature GA1 strand (gravity, drag, rest curvature, rotational inertia, internal
+//! damping) with a contact force, in a moderately curved random state; the generated solver
+//! is the full-feature one for that N, the reduced rows use `n10-g4-uniform-gravity+damping`
+//! on a model without the other terms.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use hairhandle::dynamics::{Handwritten, PointForce, StrandDynamics};
+use hairhandle::model::{HairType, StrandModel};
+use hairhandle::solver::{find_generated, required_terms};
+use nalgebra::{DMatrix, Vector3};
+use std::hint::black_box;
+
+fn model(n: usize, full: bool) -> StrandModel {
+    let mut m = StrandModel::uniform(HairType::GA1, 0.1, n);
+    if full {
+        m.rho_i = 1e-13;
+        m.rest = (0..2 * n).map(|i| 20.0 * ((i as f64) * 0.7).sin()).collect();
+    } else {
+        m.nu = 0.0;
+    }
+    m
+}
+
+fn state(n: usize) -> (Vec<f64>, Vec<f64>) {
+    let d = 2 * n;
+    let f = |i: usize, s: f64| s * ((i as f64 * 1.37 + s).sin());
+    let y: Vec<f64> = (0..2 * d).map(|i| if i < d { f(i, 30.0) } else { f(i, 5.0) }).collect();
+    let yp: Vec<f64> = (0..2 * d).map(|i| f(i, 50.0)).collect();
+    (y, yp)
+}
+
+fn solvers(n: usize, full: bool) -> Option<(Box<dyn StrandDynamics>, Box<dyn StrandDynamics>)> {
+    let m = model(n, full);
+    let e = find_generated(&m, required_terms(&m, full))?;
+    let mut gen = (e.make)(m.clone());
+    let mut hw: Box<dyn StrandDynamics> = Box::new(Handwritten::new(m.clone()));
+    if full {
+        let c = Some(PointForce { s: 0.6 * m.length(), force: Vector3::new(1e-4, -2e-4, 5e-5) });
+        gen.set_contact(c);
+        hw.set_contact(c);
+    }
+    Some((gen, hw))
+}
+
+fn bench(c: &mut Criterion) {
+    let cases: Vec<(String, usize, bool)> = [1, 2, 5, 10, 20, 30, 50]
+        .iter()
+        .map(|&n| (format!("{n}"), n, true))
+        .chain(std::iter::once(("10-reduced".to_string(), 10, false)))
+        .collect();
+    for (label, n, full) in &cases {
+        let Some((mut gen, mut hw)) = solvers(*n, *full) else {
+            eprintln!("no generated solver for N = {n}; skipped");
+            continue;
+        };
+        let (y, yp) = state(*n);
+        let mut res = vec![0.0; 4 * n];
+        let mut group = c.benchmark_group("residual");
+        group.bench_function(BenchmarkId::new("generated", label), |b| {
+            b.iter(|| gen.residual(black_box(&y), black_box(&yp), &mut res))
+        });
+        group.bench_function(BenchmarkId::new("handwritten", label), |b| {
+            b.iter(|| hw.residual(black_box(&y), black_box(&yp), &mut res))
+        });
+        group.finish();
+        let mut jac = DMatrix::zeros(4 * n, 4 * n);
+        let mut group = c.benchmark_group("jacobian");
+        group.bench_function(BenchmarkId::new("generated", label), |b| {
+            b.iter(|| gen.jacobian(black_box(120.0), black_box(&y), black_box(&yp), &mut jac))
+        });
+        if *n <= 10 || std::env::var_os("HAIRHANDLE_BENCH_SLOW").is_some() {
+            group.bench_function(BenchmarkId::new("handwritten", label), |b| {
+                b.iter(|| hw.jacobian(black_box(120.0), black_box(&y), black_box(&yp), &mut jac))
+            });
+        }
+        group.finish();
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(20).warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
+    targets = bench
+}
+criterion_main!(benches);

@@ -1,0 +1,85 @@
+//! A scene-specialised (reduced) solver against the full one, and the selection between them.
+//!
+//! `n10-g4-uniform-gravity+damping` has no drag, contact, rest curvature or rotational
+//! inertia in its code; on a model that has none of them it must give the full solver's
+//! results. The two are different optimised programs of the same expressions (the absent
+//! terms' coefficients are zero in the full one), so they agree to rounding: 1e-12 relative
+//! to the norm is a few hundred ulps of the largest terms.
+
+use hairhandle::model::{HairType, StrandModel};
+use hairhandle::solver::{find_generated, generated, required_terms, solver_for, solver_for_needs, SolverKind};
+use nalgebra::DMatrix;
+
+fn hanging(n: usize) -> StrandModel {
+    let mut m = StrandModel::uniform(HairType::H1, 0.1, n);
+    m.nu = 0.0; // no drag; gravity and internal damping stay
+    m
+}
+
+fn rel(a: &[f64], b: &[f64]) -> f64 {
+    let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+    num / b.iter().map(|y| y * y).sum::<f64>().sqrt().max(f64::MIN_POSITIVE)
+}
+
+#[test]
+fn reduced_matches_full_on_its_scene() {
+    let model = hanging(10);
+    let by_name = |name: &str| generated().iter().find(|e| e.spec.name() == name).expect(name);
+    let mut reduced = (by_name("n10-g4-uniform-gravity+damping").make)(model.clone());
+    let mut full = (by_name("n10-g4-uniform-full").make)(model.clone());
+    let d = model.dofs();
+    for trial in 0..5 {
+        let y: Vec<f64> = (0..2 * d).map(|i| 40.0 * ((i * 7 + trial) as f64 * 0.61).sin()).collect();
+        let yp: Vec<f64> = (0..2 * d).map(|i| 300.0 * ((i * 3 + trial) as f64 * 1.37).cos()).collect();
+        let (mut r1, mut r2) = (vec![0.0; 2 * d], vec![0.0; 2 * d]);
+        reduced.residual(&y, &yp, &mut r1);
+        full.residual(&y, &yp, &mut r2);
+        assert!(rel(&r1, &r2) < 1e-12, "residual {:e}", rel(&r1, &r2));
+        let (mut j1, mut j2) = (DMatrix::zeros(2 * d, 2 * d), DMatrix::zeros(2 * d, 2 * d));
+        reduced.jacobian(55.0, &y, &yp, &mut j1);
+        full.jacobian(55.0, &y, &yp, &mut j2);
+        assert!(rel(j1.as_slice(), j2.as_slice()) < 1e-12, "jacobian");
+        let (mut m1, mut m2) = (DMatrix::zeros(d, d), DMatrix::zeros(d, d));
+        reduced.mass_matrix(&y[..d], &mut m1);
+        full.mass_matrix(&y[..d], &mut m2);
+        assert!(rel(m1.as_slice(), m2.as_slice()) < 1e-12, "mass matrix");
+        let (mut f1, mut f2) = (vec![0.0; d], vec![0.0; d]);
+        reduced.forces(&y[..d], &y[d..], &mut f1);
+        full.forces(&y[..d], &y[d..], &mut f2);
+        assert!(rel(&f1, &f2) < 1e-12, "forces");
+    }
+}
+
+#[test]
+fn selection_picks_the_cheapest_cover() {
+    let model = hanging(10);
+    // Without a contact the reduced solver covers the model.
+    let e = find_generated(&model, required_terms(&model, false)).unwrap();
+    assert_eq!(e.spec.name(), "n10-g4-uniform-gravity+damping");
+    assert_eq!(solver_for_needs(&model, SolverKind::Generated, false).unwrap().name(), "generated n10-g4-uniform-gravity+damping");
+    // A contact needs the full solver; drag the next cheapest cover.
+    assert_eq!(solver_for(&model, SolverKind::Generated).unwrap().name(), "generated n10-g4-uniform-full");
+    let mut dragged = model.clone();
+    dragged.nu = 1e-5;
+    assert_eq!(
+        solver_for_needs(&dragged, SolverKind::Generated, false).unwrap().name(),
+        "generated n10-g4-uniform-gravity+drag+damping"
+    );
+    dragged.rho_i = 1e-13;
+    assert_eq!(solver_for_needs(&dragged, SolverKind::Generated, false).unwrap().name(), "generated n10-g4-uniform-full");
+    assert_eq!(solver_for(&model, SolverKind::Handwritten).unwrap().name(), "handwritten");
+    // The reduced solver has fewer operations per residual kernel.
+    let ops = |name: &str| {
+        let e = generated().iter().find(|e| e.spec.name() == name).unwrap();
+        e.ops.iter().find(|(k, _)| *k == "fwd").unwrap().1
+    };
+    assert!(ops("n10-g4-uniform-gravity+damping") < ops("n10-g4-uniform-full"));
+}
+
+#[test]
+#[should_panic(expected = "without the contact term")]
+fn reduced_solver_refuses_a_contact() {
+    let model = hanging(10);
+    let mut s = solver_for_needs(&model, SolverKind::Generated, false).unwrap();
+    s.set_contact(Some(hairhandle::dynamics::PointForce { s: 0.05, force: nalgebra::Vector3::new(0.0, 0.0, 1e-3) }));
+}
