@@ -9,3 +9,4 @@ pub mod output;
 pub mod ida;
 pub mod haptics;
 pub mod solver;
+pub mod interaction;

@@ -1,0 +1,247 @@
+//! Haptic loop benchmark (a report, not a criterion bench): the 1 kHz loop's period and jitter
+//! over a real-time session with the default wisp under full simulation load, the simulation's
+//! real-time factor, and the real-time factor of a 100 strands x 10 segments wisp on one core.
+//!
+//! `cargo bench --bench haptic_loop -- [SECONDS]` (default 60; `HAIRHANDLE_BENCH_SECONDS` too).
+//! The numbers go to `docs/haptics-benchmark.md` by hand, with the machine they came from.
+
+use hairhandle::dynamics::StrandDynamics;
+use hairhandle::haptics::{Clock, VirtualDevice};
+use hairhandle::interaction::{
+    comb_session, make_dynamics, settle, Interaction, InteractionConfig, Lockstep, StrokeSpeeds,
+    WispConfig,
+};
+use hairhandle::model::HairType;
+use hairhandle::solver::SolverKind;
+use nalgebra::DMatrix;
+use std::time::Instant;
+
+fn seconds() -> f64 {
+    let arg = std::env::args().skip(1).find(|a| !a.starts_with('-'));
+    arg.or_else(|| std::env::var("HAIRHANDLE_BENCH_SECONDS").ok())
+        .and_then(|s| s.parse::<f64>().ok())
+        .filter(|s| s.is_finite() && *s > 0.0)
+        .unwrap_or(60.0)
+}
+
+/// The comb session repeated (cycling the hair types) until it lasts `seconds`.
+fn long_session(config: &InteractionConfig, seconds: f64) -> hairhandle::interaction::CombSession {
+    let one = comb_session(
+        &config.haptic.mapping,
+        &HairType::ALL,
+        StrokeSpeeds::default(),
+    )
+    .expect("four hair types");
+    let reps = (seconds / one.duration()).ceil().max(1.0) as usize;
+    let hairs: Vec<HairType> = HairType::ALL
+        .iter()
+        .copied()
+        .cycle()
+        .take(4 * reps)
+        .collect();
+    comb_session(&config.haptic.mapping, &hairs, StrokeSpeeds::default()).expect("hair types")
+}
+
+fn realtime(seconds: f64) {
+    let mut config = InteractionConfig {
+        duration: Some(seconds),
+        ..InteractionConfig::default()
+    };
+    config.sim.hair = HairType::ALL[0];
+    let session = long_session(&config, seconds + 1.0);
+    let device = VirtualDevice::scripted(session.script.clone(), Clock::Wall);
+    let mut it = Interaction::start(Box::new(device), &config, None).expect("session starts");
+    // Drive the hair-type switches of the script (a reset per block), as the headless demo does.
+    let clock = it.clock();
+    let mut block = 0;
+    let mut contact_ticks = 0u64;
+    let mut seen = 0u64;
+    while !it.finished() {
+        let t = clock.now();
+        if let Some((b, _)) = session.phase_at(t) {
+            if b != block {
+                block = b;
+                it.controls().set_hair(session.blocks[b].hair);
+                it.controls().request_reset();
+            }
+        }
+        {
+            let v = it.view();
+            if v.ticks > seen {
+                contact_ticks += u64::from(v.contact.is_some()) * (v.ticks - seen);
+                seen = v.ticks;
+            }
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let r = it.stop().expect("threads join");
+    let h = &r.haptic;
+    let j = h.period.jitter();
+    println!(
+        "== real-time session: {seconds:.0} s, default wisp (7 x 10), scripted comb strokes =="
+    );
+    println!(
+        "haptic thread: {} (real-time priority: {})",
+        h.error.as_deref().unwrap_or("ran to the end"),
+        match &h.priority {
+            Some(Ok(())) => "yes".to_owned(),
+            Some(Err(e)) => format!("no, {e}"),
+            None => "not requested".to_owned(),
+        }
+    );
+    println!(
+        "haptic: {} ticks, {:.1} Hz; period error median {:.0} us, p99 {:.0} us, max {:.0} us; {} periods > 2 ms, {} deadlines skipped",
+        h.period.count() + 1,
+        h.period.rate(),
+        j.median_us,
+        j.p99_us,
+        j.max_us,
+        h.period.overruns(),
+        h.skipped
+    );
+    println!(
+        "        tick compute mean {:.1} us, max {:.0} us",
+        h.tick_mean * 1e6,
+        h.tick_max * 1e6
+    );
+    println!(
+        "        in contact about {:.0} % of the time; guard: {} watchdog trips, {} faults",
+        100.0 * contact_ticks as f64 / seen.max(1) as f64,
+        h.guard.watchdog_trips,
+        h.guard.faults
+    );
+    let c = r.sim.counters;
+    println!(
+        "simulation: {} frames ({:.0} frames/s), real-time factor {:.3} (simulated {:.2} s in {:.2} s), capacity {:.2}x real time (busy {:.0} %), {} IDA steps, {} solver failures",
+        c.frames,
+        c.frames as f64 / r.wall,
+        c.real_time_factor(r.wall),
+        c.sim_time,
+        r.wall,
+        c.capacity(),
+        100.0 * c.compute_time / r.wall,
+        c.ida_steps,
+        r.sim.failures
+    );
+}
+
+/// Mean time (s) of `f` over `n` calls.
+fn time_it(n: u32, mut f: impl FnMut()) -> f64 {
+    let t = Instant::now();
+    for _ in 0..n {
+        f();
+    }
+    t.elapsed().as_secs_f64() / n as f64
+}
+
+fn big_wisp(settled: bool, sim_seconds: f64) -> hairhandle::interaction::SimCounters {
+    let mut config = InteractionConfig::default();
+    config.sim.wisp = WispConfig {
+        strands: 100,
+        ..WispConfig::default()
+    };
+    config.sim.settle = settled;
+    config.sim.hair = HairType::GA1;
+    let session = comb_session(
+        &config.haptic.mapping,
+        &[HairType::GA1],
+        StrokeSpeeds::default(),
+    )
+    .expect("one hair type");
+    let device =
+        VirtualDevice::scripted(session.script.clone(), Clock::Stepped { dt: config.period });
+    let mut ls = Lockstep::new(Box::new(device), &config, None).expect("wisp builds");
+    let ticks = (sim_seconds / config.period) as u64;
+    let wall = Instant::now();
+    let mut held = 0u64;
+    for _ in 0..ticks {
+        let c = session.controls_at(ls.time());
+        held += u64::from(ls.tick(&c).expect("virtual device").contact.is_some());
+    }
+    let wall = wall.elapsed().as_secs_f64();
+    let timing = ls.timing();
+    let counters = ls.sim().frame().counters;
+    println!(
+        "{}: simulated {:.2} s in {:.2} s of simulation compute (one thread): real-time factor {:.3}; a strand held {:.0} % of the time; {} IDA steps ({:.0} per strand per simulated s)",
+        if settled { "100 x 10, at rest except the held strand (combing)" } else { "100 x 10, all released from their rest shape (swinging)" },
+        counters.sim_time,
+        timing.sim,
+        counters.sim_time / timing.sim,
+        100.0 * held as f64 / ticks as f64,
+        counters.ida_steps,
+        counters.ida_steps as f64 / 100.0 / counters.sim_time,
+    );
+    println!(
+        "    integration {:.2} s, frame output (shapes, copies) {:.2} s",
+        counters.compute_time,
+        timing.sim - counters.compute_time
+    );
+    let (res, jac) = (counters.ida_residuals as f64, counters.ida_jacobians as f64);
+    println!(
+        "    {res:.0} residual and {jac:.0} Jacobian evaluations ({:.1} and {:.2} per step); {:.1} us of compute per IDA step",
+        res / counters.ida_steps.max(1) as f64,
+        jac / counters.ida_steps.max(1) as f64,
+        timing.sim / counters.ida_steps.max(1) as f64 * 1e6
+    );
+    let _ = wall;
+    counters
+}
+
+fn kernels() -> (f64, f64) {
+    // What one strand's IDA step costs: residual and Jacobian evaluations of the solver.
+    let w = WispConfig::default();
+    let m = w.model(HairType::GA1, 0);
+    let q = settle(&m).expect("equilibrium");
+    let n = m.dofs();
+    let y: Vec<f64> = q
+        .iter()
+        .copied()
+        .chain(std::iter::repeat_n(0.01, n))
+        .collect();
+    let yp = vec![0.0; 2 * n];
+    let mut res = vec![0.0; 2 * n];
+    let mut jac = DMatrix::zeros(2 * n, 2 * n);
+    let mut generated = (0.0, 0.0);
+    for kind in [SolverKind::Generated, SolverKind::Handwritten] {
+        let mut d: Box<dyn StrandDynamics> = make_dynamics(&m, kind).expect("solver");
+        let r = time_it(2000, || d.residual(&y, &yp, &mut res));
+        let j = time_it(200, || d.jacobian(1e3, &y, &yp, &mut jac));
+        println!(
+            "  {}: residual {:.1} us, Jacobian {:.1} us (N = 10)",
+            d.name(),
+            r * 1e6,
+            j * 1e6
+        );
+        if kind == SolverKind::Generated {
+            generated = (r, j);
+        }
+    }
+    let lu = time_it(2000, || {
+        let _ = jac.clone().lu();
+    });
+    println!(
+        "  dense LU of the 40 x 40 iteration matrix (nalgebra, as a stand-in for IDA's): {:.1} us",
+        lu * 1e6
+    );
+    generated
+}
+
+fn main() {
+    // `cargo bench` passes `--bench`; any other flag is ignored.
+    let s = seconds();
+    realtime(s);
+    println!("\n== 100 strands x 10 segments on one core (lockstep, no haptic thread) ==");
+    big_wisp(true, 2.0);
+    let swing = big_wisp(false, 0.5);
+    println!("per-strand kernels:");
+    let (r, j) = kernels();
+    let (res, jac) = (swing.ida_residuals as f64, swing.ida_jacobians as f64);
+    let kernel = res * r + jac * j;
+    println!(
+        "swinging wisp: the solver kernels account for about {:.2} s of the {:.2} s (residuals {:.2} s, Jacobians {:.2} s); the rest is IDA (LU, BDF), the tool coupling and frame output",
+        kernel,
+        swing.compute_time,
+        res * r,
+        jac * j
+    );
+}

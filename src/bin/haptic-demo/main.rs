@@ -1,0 +1,145 @@
+//! `haptic-demo`: comb virtual Super-Helix hair and feel the hair type.
+//!
+//! With a display: a window (mouse = virtual device unless a Force Dimension device is found).
+//! Without one, or with `--headless`: the scripted comb session over every hair type, with its
+//! table, force traces (CSV), plots and frames (PNG) in `--out`. `--record FILE` records a
+//! session, `--replay FILE` replays it and checks the forces sample for sample.
+
+mod font;
+mod headless;
+mod raster;
+mod settings;
+mod window;
+
+use clap::Parser;
+use hairhandle::interaction::{os, InteractionConfig, SimConfig, WispConfig};
+use hairhandle::model::HairType;
+use hairhandle::solver::SolverKind;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    version,
+    about = "Comb virtual Super-Helix hair with a haptic device (or the mouse) and feel the hair type"
+)]
+struct Cli {
+    /// Run the scripted comb session without a window (the default when there is no display).
+    #[arg(long)]
+    headless: bool,
+    /// Output folder of a headless run or a replay.
+    #[arg(long, value_name = "DIR", default_value = "out/haptic-demo")]
+    out: PathBuf,
+    /// Hair types of the headless session, in order (comma-separated).
+    #[arg(long, value_delimiter = ',', default_value = "H1,H2,GA1,GC3", value_parser = parse_hair)]
+    hair: Vec<HairType>,
+    /// Record the session: device samples to FILE, the schedule to FILE.schedule.
+    #[arg(long, value_name = "FILE", conflicts_with = "replay")]
+    record: Option<PathBuf>,
+    /// Replay a recorded session (headless) and check every force against the recording.
+    #[arg(long, value_name = "FILE")]
+    replay: Option<PathBuf>,
+    /// Window: save a screenshot (PNG) after --frames frames, then quit.
+    #[arg(long, value_name = "FILE", requires = "frames")]
+    screenshot: Option<PathBuf>,
+    /// Window: quit after this many frames.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    frames: Option<u32>,
+    /// Strands in the wisp.
+    #[arg(long, default_value_t = 7, value_parser = clap::value_parser!(u32).range(1..=200))]
+    strands: u32,
+    /// Segments per strand (generated solvers exist for 1, 2, 5 and 10 segments; other counts
+    /// fall back to the slower hand-written equations).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=50))]
+    segments: u32,
+    /// Strand equations: `generated` or `handwritten`.
+    #[arg(long, default_value = "generated")]
+    solver: SolverKind,
+}
+
+fn parse_hair(s: &str) -> Result<HairType, String> {
+    HairType::parse(s.trim())
+        .ok_or_else(|| format!("unknown hair type `{s}` (expected H1, H2, GA1 or GC3)"))
+}
+
+fn has_display() -> bool {
+    ["DISPLAY", "WAYLAND_DISPLAY"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some_and(|d| !d.is_empty()))
+}
+
+fn config(cli: &Cli) -> InteractionConfig {
+    InteractionConfig {
+        sim: SimConfig {
+            wisp: WispConfig {
+                strands: cli.strands as usize,
+                segments: cli.segments as usize,
+                ..WispConfig::default()
+            },
+            hair: cli.hair.first().copied().unwrap_or(HairType::GA1),
+            solver: cli.solver,
+            ..SimConfig::default()
+        },
+        ..InteractionConfig::default()
+    }
+}
+
+fn headless(cli: &Cli, config: InteractionConfig) -> Result<(), String> {
+    if cli.hair.is_empty() {
+        return Err("--hair needs at least one hair type".to_owned());
+    }
+    headless::run(&headless::Options {
+        out: cli.out.clone(),
+        hairs: cli.hair.clone(),
+        record: cli.record.clone(),
+        config,
+    })
+}
+
+fn run(cli: &Cli) -> Result<(), String> {
+    if let Err(e) = os::install_interrupt_handler() {
+        eprintln!("haptic-demo: warning: {e}; Ctrl-C will not stop the session cleanly");
+    }
+    let config = config(cli);
+    if let Some(file) = &cli.replay {
+        return headless::replay(file, &cli.out, &config);
+    }
+    let window_wanted = !cli.headless && has_display();
+    if !window_wanted {
+        if cli.screenshot.is_some() || cli.frames.is_some() {
+            return Err("--screenshot and --frames need a window: a display (DISPLAY or WAYLAND_DISPLAY) and no --headless; without one, try xvfb-run -a".to_owned());
+        }
+        if !cli.headless {
+            println!("no display (DISPLAY and WAYLAND_DISPLAY are unset): running the scripted comb session headless");
+        }
+        return headless(cli, config);
+    }
+    let opts = window::Options {
+        config: config.clone(),
+        record: cli.record.clone(),
+        screenshot: cli.screenshot.clone(),
+        frames: cli.frames,
+    };
+    match window::run(opts) {
+        Ok(()) => Ok(()),
+        Err(window::WindowError::Failed(e)) => Err(e),
+        Err(window::WindowError::NoWindow(why)) => {
+            if cli.screenshot.is_some() || cli.frames.is_some() {
+                return Err(format!("no window ({why}), so no screenshot"));
+            }
+            println!("no window ({why}): running the scripted comb session headless");
+            headless(cli, config)
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(&cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("haptic-demo: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

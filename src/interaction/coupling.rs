@@ -1,0 +1,359 @@
+//! One strand integrated by IDA with the tool coupled to it at the contact.
+//!
+//! **Why the strand does not simply receive the device's force.** The force law's damping
+//! (`beta`, `f(gamma)`: 3-11 N s/m, tuned to be felt) is 4-5 orders of magnitude above what one
+//! simulated fibre (mass ~5e-7 kg, bending stiffness ~5e-9 N m^2) can push back: the same force
+//! applied to it would accelerate it at ~1e6 m/s^2, and any explicit (sample-and-hold) coupling
+//! of a damper that stiff is unstable at any practical rate. So the strand is coupled to the
+//! tool by the *same law* acting on the tool velocity relative to the strand material at the
+//! contact,
+//!
+//! `F_strand = g(t) * k * (beta (I - n n^T) + f n n^T) (v_tool(t) - v_contact(q, v))`,
+//!
+//! evaluated inside IDA's residual from the current state (so IDA treats it implicitly and it
+//! is stable for any gain), with the contact arclength and tool velocity interpolated linearly
+//! over the frame (so the forcing is continuous in time and IDA keeps its steps long).
+//! `k` ([`CouplingConfig::share`]) is the fibre's share of the law, `g` a ramp after attach.
+//! In effect the tooth carries the strand across and slides along it, which is what a comb does;
+//! what the user feels is the law on the tool velocity (see [`crate::interaction::haptic`]).
+
+use crate::dynamics::{PointForce, StrandDynamics, StrandProblem};
+use crate::haptics::HapticCoefficients;
+use crate::ida::{CallbackError, DaeProblem, Ida, IdaError, IdaOptions, IdaStats, Tolerance};
+use crate::model::kinematics::{placement_at, point_jacobian, segment_map, Placement};
+use crate::model::scalar::Dual;
+use crate::model::StrandModel;
+use crate::solver::SolverError;
+use nalgebra::{DMatrix, DMatrixViewMut, Matrix3, Point3, Vector3};
+
+/// How the tool drives the strand it holds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CouplingConfig {
+    /// Fraction of the force law's damping that acts on the simulated fibre (dimensionless).
+    /// 1e-4 makes the contact follow the tooth within ~10 % while keeping the coupled system's
+    /// fastest mode (mass / damping ~ 1 ms) within what IDA steps over cheaply.
+    pub share: f64,
+    /// Time (s) over which the coupling ramps in after an attach, so the strand is not hit by
+    /// a velocity step.
+    pub ramp: f64,
+}
+
+impl Default for CouplingConfig {
+    fn default() -> Self {
+        CouplingConfig {
+            share: 1e-4,
+            ramp: 0.02,
+        }
+    }
+}
+
+/// The tool as seen by one strand over one frame `[t0, t1]`: values at both ends, linearly
+/// interpolated in between.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ToolSegment {
+    /// Frame start (s).
+    pub t0: f64,
+    /// Frame end (s).
+    pub t1: f64,
+    /// Tool velocity (m/s, world) at `t0` and `t1`.
+    pub velocity: [Vector3<f64>; 2],
+    /// Contact arclength (m) at `t0` and `t1`.
+    pub s: [f64; 2],
+    /// Coupling gain (0..=1, the attach ramp) at `t0` and `t1`.
+    pub gain: [f64; 2],
+    /// Strand-side coefficients (N s/m), already multiplied by the share.
+    pub coefficients: HapticCoefficients,
+}
+
+impl ToolSegment {
+    fn at(&self, t: f64) -> (f64, Vector3<f64>, f64) {
+        let span = self.t1 - self.t0;
+        let w = if span > 0.0 {
+            ((t - self.t0) / span).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let lerp = |a: f64, b: f64| a + (b - a) * w;
+        (
+            lerp(self.s[0], self.s[1]),
+            self.velocity[0] + (self.velocity[1] - self.velocity[0]) * w,
+            lerp(self.gain[0], self.gain[1]),
+        )
+    }
+}
+
+/// Damping matrix `beta (I - n n^T) + f n n^T` of the law for unit tangent `n`.
+fn damping_matrix(c: &HapticCoefficients, n: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::identity() * c.beta + n * n.transpose() * (c.friction - c.beta)
+}
+
+/// Velocity (m/s) and unit tangent of the centreline at `s`: one forward-mode pass with the
+/// curvatures seeded by their rates, so `r.eps = J(s) v` without forming `J`.
+pub fn contact_velocity(
+    model: &StrandModel,
+    q: &[f64],
+    v: &[f64],
+    s: f64,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let qd: Vec<Dual<f64>> = q.iter().zip(v).map(|(&x, &d)| Dual::new(x, d)).collect();
+    let p = placement_at(model, &qd, s);
+    let vel = Vector3::new(p.point.0[0].eps, p.point.0[1].eps, p.point.0[2].eps);
+    let n = Vector3::new(p.frame.0[0][0].re, p.frame.0[1][0].re, p.frame.0[2][0].re);
+    (vel, n)
+}
+
+/// The IDA problem: the strand's equations plus the tool coupling.
+struct CoupledProblem {
+    dynamics: Box<dyn StrandDynamics>,
+    tool: Option<ToolSegment>,
+    jac: DMatrix<f64>,
+    /// Last contact force evaluated (N, on the fibre), for display.
+    force: Vector3<f64>,
+}
+
+impl CoupledProblem {
+    fn set_contact(&mut self, t: f64, y: &[f64]) -> Option<(f64, Matrix3<f64>)> {
+        let Some(tool) = self.tool else {
+            self.dynamics.set_contact(None);
+            return None;
+        };
+        let n = y.len() / 2;
+        let (s, v_tool, gain) = tool.at(t);
+        let (v_c, tangent) = contact_velocity(self.dynamics.model(), &y[..n], &y[n..], s);
+        let b = damping_matrix(&tool.coefficients, &tangent) * gain;
+        let force = b * (v_tool - v_c);
+        self.force = force;
+        self.dynamics.set_contact(Some(PointForce { s, force }));
+        Some((s, b))
+    }
+}
+
+impl DaeProblem for CoupledProblem {
+    fn len(&self) -> usize {
+        self.jac.nrows()
+    }
+
+    fn residual(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        res: &mut [f64],
+    ) -> Result<(), CallbackError> {
+        self.set_contact(t, y);
+        self.dynamics.residual(y, yp, res);
+        Ok(())
+    }
+
+    fn has_jacobian(&self) -> bool {
+        true
+    }
+
+    fn jacobian(
+        &mut self,
+        t: f64,
+        cj: f64,
+        y: &[f64],
+        yp: &[f64],
+        mut jac: DMatrixViewMut<'_, f64>,
+    ) -> Result<(), CallbackError> {
+        let coupling = self.set_contact(t, y);
+        self.dynamics.jacobian(cj, y, yp, &mut self.jac);
+        if let Some((s, b)) = coupling {
+            // The residual holds -J^T F with F = B (v_tool - J v): d/dv adds J^T B J. Its
+            // dependence on q through J and n is left out; IDA's Newton iteration only needs an
+            // approximate matrix, and B dominates this block.
+            let n = y.len() / 2;
+            let j = point_jacobian(self.dynamics.model(), &y[..n], s);
+            let jbj = j.transpose() * b * &j;
+            let mut block = self.jac.view_mut((n, n), (n, n));
+            block += jbj;
+        }
+        jac.copy_from(&self.jac);
+        Ok(())
+    }
+}
+
+/// Centreline samples of one strand: points, tangents `n0` and major axes `n1`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StrandShape {
+    /// Changes whenever the samples do (copies compare it to skip unchanged strands).
+    pub version: u64,
+    /// Points (m), root to tip.
+    pub points: Vec<Point3<f64>>,
+    /// Unit tangent `n0` at each point.
+    pub tangents: Vec<Vector3<f64>>,
+    /// Unit major axis `n1` at each point (shows the twist).
+    pub normals: Vec<Vector3<f64>>,
+}
+
+impl StrandShape {
+    /// Overwrites `self` with `per_segment` samples per segment plus the tip (reusing memory).
+    pub fn sample(&mut self, model: &StrandModel, q: &[f64], per_segment: usize) {
+        self.points.clear();
+        self.tangents.clear();
+        self.normals.clear();
+        let per = per_segment.max(1);
+        let mut push = |p: &Placement<f64>| {
+            let [x, y, z] = p.point.values();
+            let f = p.frame.values();
+            self.points.push(Point3::new(x, y, z));
+            self.tangents.push(Vector3::new(f[0][0], f[1][0], f[2][0]));
+            self.normals.push(Vector3::new(f[0][1], f[1][1], f[2][1]));
+        };
+        // A segment is a helix: equal arclength steps are one and the same rigid motion, so
+        // one segment map per segment serves all its samples (5x cheaper than one per sample).
+        let mut at = Placement::<f64>::root(model);
+        for (seg, &l) in model.lengths.iter().enumerate() {
+            let step = segment_map(q[2 * seg], q[2 * seg + 1], l / per as f64);
+            for _ in 0..per {
+                push(&at);
+                at = at.then(&step);
+            }
+        }
+        push(&at);
+    }
+}
+
+/// One strand under IDA with an optional tool coupling.
+pub struct CoupledStrand {
+    ida: Ida<CoupledProblem>,
+    dofs: usize,
+    solver: String,
+}
+
+/// Why a strand could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum StrandError {
+    /// No solver for the model.
+    #[error(transparent)]
+    Solver(#[from] SolverError),
+    /// IDA refused the initial state or options.
+    #[error(transparent)]
+    Ida(#[from] IdaError),
+}
+
+impl CoupledStrand {
+    /// Starts `dynamics` at time `t0` from `(q, v)`, with consistent `v'`.
+    pub fn new(
+        dynamics: Box<dyn StrandDynamics>,
+        t0: f64,
+        q: &[f64],
+        v: &[f64],
+        rtol: f64,
+        atol: f64,
+    ) -> Result<Self, StrandError> {
+        let dofs = dynamics.model().dofs();
+        if q.len() != dofs || v.len() != dofs {
+            return Err(IdaError::InvalidInput(format!(
+                "state has {} + {} entries, the strand has {dofs} coordinates",
+                q.len(),
+                v.len()
+            ))
+            .into());
+        }
+        let y: Vec<f64> = q.iter().chain(v).copied().collect();
+        if y.iter().any(|x| !x.is_finite()) {
+            return Err(
+                IdaError::InvalidInput("initial state has a non-finite entry".into()).into(),
+            );
+        }
+        let mut start = StrandProblem::new(dynamics);
+        let yp = start.consistent_yp(&y);
+        let dynamics = start.dynamics;
+        let name = dynamics.name();
+        let problem = CoupledProblem {
+            dynamics,
+            tool: None,
+            jac: DMatrix::zeros(2 * dofs, 2 * dofs),
+            force: Vector3::zeros(),
+        };
+        let opts = IdaOptions {
+            rtol,
+            atol: Tolerance::Scalar(atol),
+            // A frame that needs more steps than this has stalled; fail it instead of hanging.
+            max_steps: Some(20_000),
+            ..IdaOptions::default()
+        };
+        Ok(CoupledStrand {
+            ida: Ida::new(problem, t0, &y, &yp, &opts)?,
+            dofs,
+            solver: name,
+        })
+    }
+
+    /// The solver's name.
+    pub fn solver(&self) -> &str {
+        &self.solver
+    }
+
+    /// The model.
+    pub fn model(&self) -> &StrandModel {
+        self.ida.problem().dynamics.model()
+    }
+
+    /// Advances to `t1` (s) with `tool` coupled over the frame (or free). A coupled frame stops
+    /// exactly at `t1`: beyond it the tool's motion is not known yet.
+    pub fn advance(&mut self, t1: f64, tool: Option<ToolSegment>) -> Result<(), IdaError> {
+        if let Some(seg) = &tool {
+            // A free strand may have stepped past the frame start (IDA steps beyond its output
+            // time and interpolates); a coupling that starts in its past needs a restart there.
+            if self.ida.current_time() > seg.t0 + 1e-12 {
+                let t0 = self.ida.state().t;
+                let (y, yp) = {
+                    let s = self.ida.interpolate(t0)?;
+                    (s.y.to_vec(), s.yp.to_vec())
+                };
+                self.ida.reinit(t0, &y, &yp)?;
+            }
+            self.ida.set_stop_time(t1)?;
+        }
+        self.ida.problem_mut().tool = tool;
+        if tool.is_none() {
+            self.ida.problem_mut().force = Vector3::zeros();
+        }
+        self.ida.solve_to(t1)?;
+        Ok(())
+    }
+
+    /// Time (s) of [`state`](Self::state).
+    pub fn time(&self) -> f64 {
+        self.ida.state().t
+    }
+
+    /// Curvatures `q` (rad/m) and rates `v` (rad/(m s)) at [`time`](Self::time).
+    pub fn state(&self) -> (&[f64], &[f64]) {
+        self.ida.state().y.split_at(self.dofs)
+    }
+
+    /// Last coupling force evaluated (N, on the fibre; zero when free).
+    pub fn force(&self) -> Vector3<f64> {
+        self.ida.problem().force
+    }
+
+    /// IDA's counters since the start (or the last restart).
+    pub fn stats(&self) -> IdaStats {
+        self.ida.stats()
+    }
+
+    /// The rest shape that makes the current shape a static equilibrium: `K (q - rest)` equals
+    /// the generalized gravity force at `q` ("fix hairstyle"; plain `rest = q` would let the
+    /// strand sag further under its weight).
+    pub fn fixed_rest(&mut self) -> Vec<f64> {
+        let (q, _) = self.state();
+        let q = q.to_vec();
+        let dynamics = &mut self.ida.problem_mut().dynamics;
+        let mut model = dynamics.model().clone();
+        // Generalized force at rest with the elastic term switched off: the rest shape = q.
+        model.rest = q.clone();
+        let mut probe = crate::dynamics::Handwritten::new(model.clone());
+        let mut f = vec![0.0; q.len()];
+        probe.forces(&q, &vec![0.0; q.len()], &mut f);
+        let k = model.stiffness();
+        q.iter()
+            .zip(&f)
+            .zip(&k)
+            .map(|((q, f), k)| q - f / k)
+            .collect()
+    }
+}

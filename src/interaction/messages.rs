@@ -1,0 +1,253 @@
+//! What the threads pass each other: the haptic thread's contact commands, the simulation's
+//! strand frames, and the user's controls.
+
+use super::coupling::StrandShape;
+use crate::model::HairType;
+use nalgebra::{Point3, Vector3};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU8, Ordering};
+
+/// The tool in world coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ToolState {
+    /// Tool point (m).
+    pub position: Point3<f64>,
+    /// Tool velocity (m/s).
+    pub velocity: Vector3<f64>,
+}
+
+impl Default for ToolState {
+    fn default() -> Self {
+        ToolState {
+            position: Point3::origin(),
+            velocity: Vector3::zeros(),
+        }
+    }
+}
+
+/// Where the tool holds the wisp.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactPoint {
+    /// Strand index.
+    pub strand: usize,
+    /// Contact arclength (m).
+    pub s: f64,
+}
+
+/// User controls as generation counters: a change of a counter is one request, so a request
+/// is never lost or repeated however the threads interleave.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ControlState {
+    /// Hair type of the wisp (and of the force law).
+    pub hair: HairType,
+    /// Reset requests (back to the rest equilibrium; also clears a solver fault).
+    pub reset: u32,
+    /// "Fix hairstyle" requests (the current shape becomes the rest shape).
+    pub fix: u32,
+    /// Detach requests.
+    pub detach: u32,
+}
+
+impl ControlState {
+    /// No requests yet, with `hair`.
+    pub fn new(hair: HairType) -> Self {
+        ControlState {
+            hair,
+            reset: 0,
+            fix: 0,
+            detach: 0,
+        }
+    }
+}
+
+/// Controls shared between the user interface and the haptic thread (lock-free).
+#[derive(Debug)]
+pub struct Controls {
+    hair: AtomicU8,
+    reset: AtomicU32,
+    fix: AtomicU32,
+    detach: AtomicU32,
+    stop: AtomicBool,
+}
+
+fn hair_index(h: HairType) -> u8 {
+    HairType::ALL.iter().position(|&x| x == h).unwrap_or(0) as u8
+}
+
+impl Controls {
+    /// Controls starting with `hair`.
+    pub fn new(hair: HairType) -> Self {
+        Controls {
+            hair: AtomicU8::new(hair_index(hair)),
+            reset: AtomicU32::new(0),
+            fix: AtomicU32::new(0),
+            detach: AtomicU32::new(0),
+            stop: AtomicBool::new(false),
+        }
+    }
+
+    /// Switches the hair type (the wisp is rebuilt at its rest equilibrium).
+    pub fn set_hair(&self, hair: HairType) {
+        self.hair.store(hair_index(hair), Ordering::Relaxed);
+    }
+
+    /// Asks for a reset.
+    pub fn request_reset(&self) {
+        self.reset.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Asks to fix the hairstyle.
+    pub fn request_fix(&self) {
+        self.fix.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Asks to detach the tool.
+    pub fn request_detach(&self) {
+        self.detach.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Asks every loop to stop.
+    pub fn request_stop(&self) {
+        self.stop.store(true, Ordering::Release);
+    }
+
+    /// Whether a stop was requested.
+    pub fn stop_requested(&self) -> bool {
+        self.stop.load(Ordering::Acquire)
+    }
+
+    /// The current state.
+    pub fn snapshot(&self) -> ControlState {
+        ControlState {
+            hair: HairType::ALL[usize::from(self.hair.load(Ordering::Relaxed)) % 4],
+            reset: self.reset.load(Ordering::Relaxed),
+            fix: self.fix.load(Ordering::Relaxed),
+            detach: self.detach.load(Ordering::Relaxed),
+        }
+    }
+}
+
+/// One haptic tick's message to the simulation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactCommand {
+    /// Tick number (1-based; 0 is the initial command before any tick).
+    pub seq: u64,
+    /// Haptic clock time of the tick (s).
+    pub time: f64,
+    /// The tool.
+    pub tool: ToolState,
+    /// The contact, when attached.
+    pub contact: Option<ContactPoint>,
+    /// Controls as the haptic thread saw them.
+    pub controls: ControlState,
+}
+
+impl ContactCommand {
+    /// The command before the first tick.
+    pub fn initial(hair: HairType) -> Self {
+        ContactCommand {
+            seq: 0,
+            time: 0.0,
+            tool: ToolState::default(),
+            contact: None,
+            controls: ControlState::new(hair),
+        }
+    }
+}
+
+/// A solver failure, as reported in frames.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimFault {
+    /// Strand that failed.
+    pub strand: usize,
+    /// Simulation time (s).
+    pub time: f64,
+    /// IDA's message.
+    pub message: String,
+}
+
+/// Counters of the simulation loop.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SimCounters {
+    /// Frames computed.
+    pub frames: u64,
+    /// Simulated time (s) since the start.
+    pub sim_time: f64,
+    /// Wall time spent computing frames (s).
+    pub compute_time: f64,
+    /// IDA steps, summed over strands.
+    pub ida_steps: u64,
+    /// Residual evaluations, summed over strands.
+    pub ida_residuals: u64,
+    /// Jacobian evaluations (each one dense LU factorisation), summed over strands.
+    pub ida_jacobians: u64,
+}
+
+impl SimCounters {
+    /// Simulated seconds per second of computation: above 1, the loop could run faster than
+    /// real time on this core.
+    pub fn capacity(&self) -> f64 {
+        if self.compute_time > 0.0 {
+            self.sim_time / self.compute_time
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The simulation's output for one frame.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StrandFrame {
+    /// Frame number (0: the initial state).
+    pub seq: u64,
+    /// Simulation time of the state (s).
+    pub time: f64,
+    /// Haptic clock time at which the frame was published (s): feeds the watchdog.
+    pub published_at: f64,
+    /// Hair type of the strands.
+    pub hair: Option<HairType>,
+    /// Last reset generation applied.
+    pub reset: u32,
+    /// Last fix generation applied.
+    pub fix: u32,
+    /// Every strand's centreline.
+    pub strands: Vec<StrandShape>,
+    /// Solver failures so far.
+    pub failures: u64,
+    /// The last failure.
+    pub fault: Option<SimFault>,
+    /// Coupling force on the held strand (N), zero when free.
+    pub strand_force: Vector3<f64>,
+    /// Loop counters.
+    pub counters: SimCounters,
+    /// Name of the solver in use.
+    pub solver: String,
+}
+
+impl StrandFrame {
+    /// Overwrites `self` with `other`, reusing `self`'s vectors (strands whose
+    /// [`StrandShape::version`] matches are already equal and are not copied).
+    pub fn copy_from(&mut self, other: &StrandFrame) {
+        self.seq = other.seq;
+        self.time = other.time;
+        self.published_at = other.published_at;
+        self.hair = other.hair;
+        self.reset = other.reset;
+        self.fix = other.fix;
+        self.strands
+            .resize_with(other.strands.len(), StrandShape::default);
+        for (dst, src) in self.strands.iter_mut().zip(&other.strands) {
+            // Most strands of a large wisp are at rest: copy only what changed.
+            if dst.version != src.version || dst.points.len() != src.points.len() {
+                dst.points.clone_from(&src.points);
+                dst.tangents.clone_from(&src.tangents);
+                dst.normals.clone_from(&src.normals);
+                dst.version = src.version;
+            }
+        }
+        self.failures = other.failures;
+        self.fault.clone_from(&other.fault);
+        self.strand_force = other.strand_force;
+        self.counters = other.counters;
+        self.solver.clone_from(&other.solver);
+    }
+}

@@ -1,0 +1,52 @@
+//! Interactive combing: the haptic and simulation loops, how they exchange state, and how a
+//! session runs (threads in real time, or lockstep and replay).
+//!
+//! Data flow per haptic tick (1 kHz): device sample -> tool pose and velocity (world) ->
+//! contact tracker on the latest [`StrandFrame`] -> `F_hap = beta v_perp + f v_par` of the
+//! current hair type -> [`SafeDevice`](crate::haptics::SafeDevice) renders `-F_hap` ->
+//! [`ContactCommand`] to the simulation. Per simulation frame (>= 2 ms): the latest command ->
+//! every strand advanced by IDA with the tool coupled to the held strand
+//! ([`coupling`]) -> [`StrandFrame`] to the haptic loop (whose guard's watchdog it feeds) and
+//! to the user interface. All hand-offs are [triple buffers](mod@triple_buffer): no thread ever
+//! waits for another.
+//!
+//! Safety on this side: a solver failure latches [`Fault::SolverFailure`](crate::haptics::Fault)
+//! (zero force until a reset), a stalled simulation stops feeding the watchdog (zero force after
+//! 50 ms), and every way out of the haptic thread (stop, device loss, panic, Ctrl-C) goes through
+//! the guard's shutdown.
+
+pub mod clock;
+pub mod coupling;
+pub mod haptic;
+pub mod messages;
+#[allow(unsafe_code)]
+// libc (signals, thread priority) and an Xlib probe, each with a SAFETY comment
+pub mod os;
+pub mod pointer;
+pub mod runner;
+pub mod schedule;
+pub mod simulation;
+pub mod stats;
+pub mod strokes;
+pub mod triple_buffer;
+pub mod wisp;
+
+pub use self::clock::{Pacer, SessionClock};
+pub use self::coupling::{CoupledStrand, CouplingConfig, StrandShape, ToolSegment};
+pub use self::haptic::{coefficients, HapticConfig, HapticLoop, TickReport, ToolMapping};
+pub use self::messages::{
+    ContactCommand, ContactPoint, ControlState, Controls, SimCounters, SimFault, StrandFrame,
+    ToolState,
+};
+pub use self::pointer::{pointer_device, PointerDevice, PointerSample};
+pub use self::runner::{
+    force_parts, BoxedDevice, DeviceSlot, HapticOutcome, HapticView, Interaction,
+    InteractionConfig, InteractionError, InteractionReport, Lockstep, LockstepOutcome,
+    LockstepTiming, SimOutcome,
+};
+pub use self::schedule::{Schedule, ScheduleError, StepLog, TickLog};
+pub use self::simulation::{DynamicsFactory, SimConfig, SimError, SimLoop, StepReport};
+pub use self::stats::{Jitter, PeriodStats};
+pub use self::strokes::{comb_session, Block, CombSession, Phase, StrokeSpeeds};
+pub use self::triple_buffer::{triple_buffer, Publisher, Subscriber};
+pub use self::wisp::{make_dynamics, settle, WispConfig, WispError};

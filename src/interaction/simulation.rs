@@ -1,0 +1,489 @@
+//! The simulation loop: advances every strand of the wisp with IDA up to the latest haptic
+//! command, with the tool coupled to the held strand, and publishes strand frames.
+//!
+//! Each frame integrates from the previous command's time to the new command's time, so the
+//! strands trail the haptic thread by at most one frame and never extrapolate the tool. A
+//! frame is a pure function of the previous state and the command (timing is only measured),
+//! which is what makes a session replayable sample for sample.
+
+use super::coupling::{CoupledStrand, CouplingConfig, StrandError, StrandShape, ToolSegment};
+use super::messages::{ContactCommand, SimCounters, SimFault, StrandFrame};
+use super::triple_buffer::{Publisher, Subscriber};
+use super::wisp::{make_dynamics, settle, WispConfig};
+use crate::dynamics::StrandDynamics;
+use crate::haptics::HapticCoefficients;
+use crate::model::{HairType, StrandModel};
+use crate::solver::{SolverError, SolverKind};
+use crate::statics::StaticsError;
+use std::collections::HashMap;
+use std::time::Instant;
+
+/// Options of the simulation loop.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimConfig {
+    /// The wisp.
+    pub wisp: WispConfig,
+    /// Hair type at the start.
+    pub hair: HairType,
+    /// Which strand equations.
+    pub solver: SolverKind,
+    /// Tool-strand coupling.
+    pub coupling: CouplingConfig,
+    /// Centreline samples per segment in the published frames.
+    pub points_per_segment: usize,
+    /// Start (and reset) at the static equilibrium under gravity; `false` releases the
+    /// strands from their rest shape, so they fall and swing.
+    pub settle: bool,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            wisp: WispConfig::default(),
+            hair: HairType::GA1,
+            solver: SolverKind::Generated,
+            coupling: CouplingConfig::default(),
+            points_per_segment: 4,
+            settle: true,
+        }
+    }
+}
+
+/// Why the simulation could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// A wisp option is out of range.
+    #[error(transparent)]
+    Wisp(#[from] super::wisp::WispError),
+    /// No solver for the strands.
+    #[error(transparent)]
+    Solver(#[from] SolverError),
+    /// The rest equilibrium was not found.
+    #[error("rest equilibrium of {hair:?}: {source}")]
+    Statics {
+        /// The hair type.
+        hair: HairType,
+        /// Why.
+        source: StaticsError,
+    },
+    /// A strand could not be started.
+    #[error("strand {strand}: {source}")]
+    Strand {
+        /// Its index.
+        strand: usize,
+        /// Why.
+        source: StrandError,
+    },
+}
+
+/// Makes the equations of one strand (the default uses [`make_dynamics`]; tests inject
+/// failing or stalling ones).
+pub type DynamicsFactory =
+    Box<dyn Fn(&StrandModel) -> Result<Box<dyn StrandDynamics>, SolverError> + Send>;
+
+/// What one [`SimLoop::step_with`] did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepReport {
+    /// Frame number published.
+    pub seq: u64,
+    /// The command it was computed for.
+    pub command_seq: u64,
+    /// The frame's publication stamp (s, haptic clock).
+    pub published_at: f64,
+    /// Simulated time advanced (s).
+    pub advanced: f64,
+    /// Wall time spent (s).
+    pub compute: f64,
+    /// Whether a strand's solver failed in this frame.
+    pub failed: bool,
+}
+
+/// The simulation loop's state (driven by a thread or, deterministically, by a caller).
+pub struct SimLoop {
+    config: SimConfig,
+    factory: DynamicsFactory,
+    hair: HairType,
+    models: Vec<StrandModel>,
+    strands: Vec<CoupledStrand>,
+    equilibria: HashMap<HairType, Vec<f64>>,
+    commands: Subscriber<ContactCommand>,
+    outputs: Vec<Publisher<StrandFrame>>,
+    frame: StrandFrame,
+    last: ContactCommand,
+    attached_at: f64,
+    time: f64,
+    /// IDA counters (steps, residuals, Jacobians) already counted, per strand.
+    steps_seen: Vec<[u64; 3]>,
+    next_seq: u64,
+    /// Curvatures each published shape was sampled from (empty: resample).
+    sampled: Vec<Vec<f64>>,
+    versions: u64,
+}
+
+impl SimLoop {
+    /// Builds the wisp at its rest equilibrium and publishes frame 0 (stamped `published_at`).
+    pub fn new(
+        config: SimConfig,
+        commands: Subscriber<ContactCommand>,
+        outputs: Vec<Publisher<StrandFrame>>,
+        published_at: f64,
+    ) -> Result<Self, SimError> {
+        let kind = config.solver;
+        Self::with_factory(
+            config,
+            Box::new(move |m| make_dynamics(m, kind)),
+            commands,
+            outputs,
+            published_at,
+        )
+    }
+
+    /// [`new`](Self::new) with the strand equations made by `factory`.
+    pub fn with_factory(
+        config: SimConfig,
+        factory: DynamicsFactory,
+        commands: Subscriber<ContactCommand>,
+        outputs: Vec<Publisher<StrandFrame>>,
+        published_at: f64,
+    ) -> Result<Self, SimError> {
+        config.wisp.validate()?;
+        let hair = config.hair;
+        let mut sim = SimLoop {
+            factory,
+            hair,
+            models: Vec::new(),
+            strands: Vec::new(),
+            equilibria: HashMap::new(),
+            commands,
+            outputs,
+            frame: StrandFrame::default(),
+            last: ContactCommand::initial(hair),
+            attached_at: 0.0,
+            time: 0.0,
+            steps_seen: Vec::new(),
+            next_seq: 0,
+            sampled: Vec::new(),
+            versions: 0,
+            config,
+        };
+        // Settle every hair type now: a type switch mid-session then costs no statics solve
+        // (~0.1 s each), which would otherwise stall the frames long enough to trip the watchdog.
+        for h in HairType::ALL {
+            sim.equilibrium(h)?;
+        }
+        sim.rebuild(hair)?;
+        sim.publish(published_at);
+        Ok(sim)
+    }
+
+    /// Simulation time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// The last frame published.
+    pub fn frame(&self) -> &StrandFrame {
+        &self.frame
+    }
+
+    /// The current hair type.
+    pub fn hair(&self) -> HairType {
+        self.hair
+    }
+
+    /// Name of the solver in use.
+    pub fn solver(&self) -> &str {
+        &self.frame.solver
+    }
+
+    /// The latest command (what [`step`](Self::step) would use).
+    pub fn peek_command(&mut self) -> ContactCommand {
+        *self.commands.latest()
+    }
+
+    /// Takes the latest command; when it is newer than the last one, runs
+    /// [`step_with`](Self::step_with) on it (stamping the frame with `now()`).
+    pub fn step(&mut self, now: &mut dyn FnMut() -> f64) -> Option<StepReport> {
+        let cmd = *self.commands.latest();
+        (cmd.seq > self.last.seq).then(|| self.step_with(&cmd, now))
+    }
+
+    /// Applies `cmd`'s controls, integrates every strand to `cmd.time` and publishes the frame,
+    /// stamped with `stamp()` (called just before publishing). A solver failure restarts that
+    /// strand at its rest equilibrium and is reported in the frame.
+    pub fn step_with(
+        &mut self,
+        cmd: &ContactCommand,
+        stamp: &mut dyn FnMut() -> f64,
+    ) -> StepReport {
+        let start = Instant::now();
+        let mut failed = false;
+        let c = cmd.controls;
+        if c.hair != self.hair || c.reset != self.frame.reset {
+            failed |= self.rebuild_or_report(c.hair);
+            self.frame.reset = c.reset;
+            self.frame.fix = c.fix;
+        } else if c.fix != self.frame.fix {
+            failed |= self.fix_hairstyle();
+            self.frame.fix = c.fix;
+        }
+        let advanced = (cmd.time - self.time).max(0.0);
+        if advanced > 0.0 {
+            failed |= self.integrate(cmd);
+            self.time = cmd.time;
+        }
+        self.last = *cmd;
+        self.frame.counters.frames += 1;
+        self.frame.counters.sim_time += advanced;
+        let compute = start.elapsed().as_secs_f64();
+        self.frame.counters.compute_time += compute;
+        let published_at = stamp();
+        self.publish(published_at);
+        StepReport {
+            seq: self.frame.seq,
+            command_seq: cmd.seq,
+            published_at,
+            advanced,
+            compute,
+            failed,
+        }
+    }
+
+    fn coefficients(&self) -> HapticCoefficients {
+        let p = self.hair.properties();
+        HapticCoefficients {
+            beta: p.beta,
+            friction: p.friction,
+        }
+        .scaled(self.config.coupling.share)
+    }
+
+    /// Advances every strand to `cmd.time`; returns whether one failed.
+    fn integrate(&mut self, cmd: &ContactCommand) -> bool {
+        let (t0, t1) = (self.time, cmd.time);
+        let prev = self.last.contact;
+        let segment = cmd.contact.map(|c| {
+            let same = prev.is_some_and(|p| p.strand == c.strand);
+            if !same {
+                self.attached_at = t0;
+            }
+            let ramp = self.config.coupling.ramp;
+            let gain = |t: f64| {
+                if ramp > 0.0 {
+                    ((t - self.attached_at) / ramp).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                }
+            };
+            let (s0, v0) = match prev {
+                Some(p) if same => (p.s, self.last.tool.velocity),
+                _ => (c.s, cmd.tool.velocity),
+            };
+            (
+                c.strand,
+                ToolSegment {
+                    t0,
+                    t1,
+                    velocity: [v0, cmd.tool.velocity],
+                    s: [s0, c.s],
+                    gain: [gain(t0), gain(t1)],
+                    coefficients: self.coefficients(),
+                },
+            )
+        });
+        let mut failed = false;
+        self.frame.strand_force = nalgebra::Vector3::zeros();
+        for i in 0..self.strands.len() {
+            let tool = segment.filter(|(k, _)| *k == i).map(|(_, s)| s);
+            match self.strands[i].advance(t1, tool) {
+                Ok(()) => {
+                    if tool.is_some() {
+                        self.frame.strand_force = self.strands[i].force();
+                    }
+                }
+                Err(e) => {
+                    failed = true;
+                    self.frame.failures += 1;
+                    self.frame.fault = Some(SimFault {
+                        strand: i,
+                        time: t1,
+                        message: e.to_string(),
+                    });
+                    // Keep the wisp alive (the display, the other strands); the haptic side has
+                    // latched the fault and renders no force until a reset.
+                    let restart = self
+                        .equilibrium(self.hair)
+                        .ok()
+                        .and_then(|q| self.start_strand(i, t1, &q, None).ok());
+                    if let Some(s) = restart {
+                        self.strands[i] = s;
+                        self.steps_seen[i] = [0; 3];
+                    }
+                }
+            }
+        }
+        for (i, s) in self.strands.iter().enumerate() {
+            let st = s.stats();
+            let now = [st.steps, st.residual_evals, st.jacobian_evals].map(|x| x.max(0) as u64);
+            let seen = &mut self.steps_seen[i];
+            // IDA's counters restart from 0 on a re-initialisation.
+            let d: Vec<u64> = (0..3)
+                .map(|k| {
+                    if now[k] >= seen[k] {
+                        now[k] - seen[k]
+                    } else {
+                        now[k]
+                    }
+                })
+                .collect();
+            let c = &mut self.frame.counters;
+            c.ida_steps += d[0];
+            c.ida_residuals += d[1];
+            c.ida_jacobians += d[2];
+            *seen = now;
+        }
+        failed
+    }
+
+    fn equilibrium(&mut self, hair: HairType) -> Result<Vec<f64>, SimError> {
+        if !self.config.settle {
+            return Ok(self.config.wisp.model(hair, 0).rest);
+        }
+        if let Some(q) = self.equilibria.get(&hair) {
+            return Ok(q.clone());
+        }
+        let q = settle(&self.config.wisp.model(hair, 0))
+            .map_err(|source| SimError::Statics { hair, source })?;
+        self.equilibria.insert(hair, q.clone());
+        Ok(q)
+    }
+
+    fn start_strand(
+        &self,
+        i: usize,
+        t0: f64,
+        q: &[f64],
+        v: Option<&[f64]>,
+    ) -> Result<CoupledStrand, SimError> {
+        let model = &self.models[i];
+        let zero = vec![0.0; q.len()];
+        let dynamics = (self.factory)(model)?;
+        let w = &self.config.wisp;
+        CoupledStrand::new(dynamics, t0, q, v.unwrap_or(&zero), w.rtol, w.atol)
+            .map_err(|source| SimError::Strand { strand: i, source })
+    }
+
+    /// Every strand of `hair` at its rest equilibrium, at the current time.
+    fn rebuild(&mut self, hair: HairType) -> Result<(), SimError> {
+        let q = self.equilibrium(hair)?;
+        self.hair = hair;
+        self.models = self.config.wisp.models(hair);
+        self.strands = (0..self.models.len())
+            .map(|i| self.start_strand(i, self.time, &q, None))
+            .collect::<Result<_, _>>()?;
+        self.steps_seen = vec![[0; 3]; self.strands.len()];
+        self.sampled.clear();
+        self.frame.hair = Some(hair);
+        self.frame.solver = self
+            .strands
+            .first()
+            .map(|s| s.solver().to_owned())
+            .unwrap_or_default();
+        Ok(())
+    }
+
+    fn rebuild_or_report(&mut self, hair: HairType) -> bool {
+        match self.rebuild(hair) {
+            Ok(()) => false,
+            Err(e) => {
+                self.frame.failures += 1;
+                self.frame.fault = Some(SimFault {
+                    strand: 0,
+                    time: self.time,
+                    message: e.to_string(),
+                });
+                true
+            }
+        }
+    }
+
+    /// Makes every strand's current shape its rest shape (gravity-compensated, see
+    /// [`CoupledStrand::fixed_rest`]) and restarts it from its current state.
+    fn fix_hairstyle(&mut self) -> bool {
+        let mut failed = false;
+        for i in 0..self.strands.len() {
+            let rest = self.strands[i].fixed_rest();
+            let (q, v) = {
+                let (q, v) = self.strands[i].state();
+                (q.to_vec(), v.to_vec())
+            };
+            self.models[i].rest = rest;
+            match self.start_strand(i, self.time, &q, Some(&v)) {
+                Ok(s) => {
+                    self.strands[i] = s;
+                    self.steps_seen[i] = [0; 3];
+                }
+                Err(e) => {
+                    failed = true;
+                    self.frame.failures += 1;
+                    self.frame.fault = Some(SimFault {
+                        strand: i,
+                        time: self.time,
+                        message: e.to_string(),
+                    });
+                }
+            }
+        }
+        failed
+    }
+
+    fn publish(&mut self, published_at: f64) {
+        let per = self.config.points_per_segment;
+        self.frame
+            .strands
+            .resize_with(self.strands.len(), StrandShape::default);
+        self.sampled.resize_with(self.strands.len(), Vec::new);
+        for ((shape, strand), last) in self
+            .frame
+            .strands
+            .iter_mut()
+            .zip(&self.strands)
+            .zip(&mut self.sampled)
+        {
+            let q = strand.state().0;
+            // The shape depends on q only (and the wisp's fixed geometry). A strand at rest
+            // changes by rounding: 1e-12 rad/m moves a 10 cm strand by ~1e-14 m, so its shape is
+            // kept (sampling and copying 100 strands at 500 frames/s would otherwise cost more
+            // than integrating them).
+            let moved = last.len() != q.len()
+                || q.iter()
+                    .zip(last.iter())
+                    .any(|(a, b)| (a - b).abs() > 1e-12);
+            if moved {
+                shape.sample(strand.model(), q, per);
+                self.versions += 1;
+                shape.version = self.versions;
+                last.clear();
+                last.extend_from_slice(q);
+            }
+        }
+        self.frame.seq = self.next_seq;
+        self.next_seq += 1;
+        self.frame.time = self.time;
+        self.frame.published_at = published_at;
+        for out in &mut self.outputs {
+            out.publish_with(|slot| slot.copy_from(&self.frame));
+        }
+    }
+}
+
+impl SimCounters {
+    /// Real-time factor over `wall` seconds: simulated time per wall time.
+    pub fn real_time_factor(&self, wall: f64) -> f64 {
+        if wall > 0.0 {
+            self.sim_time / wall
+        } else {
+            0.0
+        }
+    }
+}
