@@ -8,8 +8,8 @@
 use hairhandle::dynamics::StrandDynamics;
 use hairhandle::haptics::{Clock, VirtualDevice};
 use hairhandle::interaction::{
-    comb_session, make_dynamics, settle, Interaction, InteractionConfig, Lockstep, StrokeSpeeds,
-    WispConfig,
+    comb_session, make_dynamics, settle, Interaction, InteractionConfig, Lockstep, Pacer,
+    PeriodStats, SessionClock, StrokeSpeeds, WispConfig,
 };
 use hairhandle::model::HairType;
 use hairhandle::solver::SolverKind;
@@ -226,10 +226,71 @@ fn kernels() -> (f64, f64) {
     generated
 }
 
+/// The pacer alone (real-time priority, no device, no simulation): the machine's own timer
+/// and scheduling jitter, the floor under the haptic loop's.
+fn baseline(seconds: f64) {
+    let handle = std::thread::spawn(move || {
+        let priority = hairhandle::interaction::os::request_realtime_priority();
+        let clock = SessionClock::start();
+        let mut pacer = Pacer::new(clock, 1e-3);
+        let mut stats = PeriodStats::new(1e-3);
+        let mut last = pacer.wait();
+        while last < seconds {
+            let t = pacer.wait();
+            stats.record(t - last);
+            last = t;
+        }
+        (stats, priority)
+    });
+    let (stats, priority) = handle.join().expect("baseline thread");
+    let j = stats.jitter();
+    println!(
+        "== baseline: the 1 kHz pacer alone for {seconds:.0} s (real-time priority: {}) ==",
+        if priority.is_ok() { "yes" } else { "no" }
+    );
+    println!(
+        "period error median {:.0} us, p99 {:.0} us, max {:.0} us; {} periods > 2 ms\n",
+        j.median_us,
+        j.p99_us,
+        j.max_us,
+        stats.overruns()
+    );
+}
+
+/// CPU time stolen by the hypervisor so far (s, all CPUs), from /proc/stat (0 if unavailable).
+fn steal() -> f64 {
+    let stat = std::fs::read_to_string("/proc/stat").unwrap_or_default();
+    let cpu = stat.lines().next().unwrap_or_default();
+    // Fields after "cpu": user nice system idle iowait irq softirq steal (in 1/100 s).
+    cpu.split_whitespace()
+        .nth(8)
+        .and_then(|v| v.parse::<f64>().ok())
+        .unwrap_or(0.0)
+        / 100.0
+}
+
 fn main() {
     // `cargo bench` passes `--bench`; any other flag is ignored.
     let s = seconds();
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!(
+        "machine: {} CPUs, load average {}",
+        std::thread::available_parallelism().map_or(0, |n| n.get()),
+        load.split_whitespace()
+            .take(3)
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    let st0 = steal();
+    baseline(s.min(10.0));
+    let st1 = steal();
     realtime(s);
+    let st2 = steal();
+    println!(
+        "hypervisor steal: {:.1} % of a CPU during the baseline, {:.1} % during the session",
+        100.0 * (st1 - st0) / s.min(10.0),
+        100.0 * (st2 - st1) / s
+    );
     println!("\n== 100 strands x 10 segments on one core (lockstep, no haptic thread) ==");
     big_wisp(true, 2.0);
     let swing = big_wisp(false, 0.5);

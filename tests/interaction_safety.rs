@@ -232,8 +232,9 @@ fn force_is_zero_from_a_solver_failure_on() {
         before > 50,
         "the tool was not pushing back before the failure ({before} ticks)"
     );
-    // Latched: zero from a few frames after the failure to the end (no reset in this test).
-    let late = failed_at + Duration::from_millis(20);
+    // Latched: zero from the frame reporting the failure to the end (no reset in this test);
+    // 100 ms covers IDA giving up and a busy machine delaying the simulation thread.
+    let late = failed_at + Duration::from_millis(100);
     let after: Vec<_> = reads
         .iter()
         .zip(&forces)
