@@ -1,4 +1,4 @@
-//! `hairhandle`: simulate scenes and produce reports from the command line.
+//! `hairhandle`: simulate scenes from the command line.
 
 use clap::{Parser, Subcommand};
 use hairhandle::output::{FrameWriter, StrandSummary, Summary};
