@@ -10,3 +10,5 @@ pub mod ida;
 pub mod haptics;
 pub mod solver;
 pub mod interaction;
+pub mod report;
+pub mod font;

@@ -1,7 +1,8 @@
-//! `hairhandle`: simulate scenes from the command line.
+//! `hairhandle`: simulate scenes and produce the reports from the command line.
 
 use clap::{Parser, Subcommand};
 use hairhandle::output::{FrameWriter, StrandSummary, Summary};
+use hairhandle::report::ReportCommand;
 use hairhandle::scene::Scene;
 use hairhandle::simulation::{StrandRun, Tolerances};
 use hairhandle::solver::{solver_for_needs, SolverKind};
@@ -32,6 +33,11 @@ enum Command {
         #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=100))]
         points_per_segment: u32,
     },
+    /// Reports: error against run time, and the stability suite.
+    Report {
+        #[command(subcommand)]
+        report: ReportCommand,
+    },
 }
 
 fn main() -> ExitCode {
@@ -40,6 +46,7 @@ fn main() -> ExitCode {
         Command::Simulate { scene, out, solver, points_per_segment } => {
             simulate(&scene, &out, solver, points_per_segment as usize)
         }
+        Command::Report { report } => hairhandle::report::run(report),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

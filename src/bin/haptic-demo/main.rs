@@ -5,7 +5,6 @@
 //! table, force traces (CSV), plots and frames (PNG) in `--out`. `--record FILE` records a
 //! session, `--replay FILE` replays it and checks the forces sample for sample.
 
-mod font;
 mod headless;
 mod raster;
 mod settings;

@@ -1,7 +1,7 @@
 //! PNG outputs of the headless demo: rendered frames of the wisp (orthographic front view) and
 //! force plots, drawn with plotters' bitmap backend and the demo's bitmap font.
 
-use crate::font;
+use hairhandle::font;
 use hairhandle::haptics::{Brush, Contact};
 use hairhandle::interaction::StrandFrame;
 use hairhandle::model::HairType;
@@ -152,7 +152,7 @@ fn draw_scene<DB: DrawingBackend>(
         ));
     }
     for (i, line) in scene.lines.iter().enumerate() {
-        font::draw(
+        let _ = font::draw(
             area,
             line,
             (10, 10 + 18 * i as i32),
@@ -252,7 +252,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
             grid.stroke_width(1),
         ));
         let text = label(x, xs);
-        font::draw(
+        let _ = font::draw(
             area,
             &text,
             (px - font::width(&text, 1) / 2, py0 + 6),
@@ -270,7 +270,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
             grid.stroke_width(1),
         ));
         let text = label(y, ys);
-        font::draw(
+        let _ = font::draw(
             area,
             &text,
             (px0 - font::width(&text, 1) - 6, py - 3),
@@ -293,22 +293,22 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
             ))
             .map_err(|e| e.to_string())?;
     }
-    font::draw(area, &p.title, (ox, 4), 2, dark);
-    font::draw(
+    let _ = font::draw(area, &p.title, (ox, 4), 2, dark);
+    let _ = font::draw(
         area,
         &p.axes.0,
         (ex - font::width(&p.axes.0, 1), oy + 22),
         1,
         dark,
     );
-    font::draw(area, &p.axes.1, (8, ey - 10), 1, dark);
+    let _ = font::draw(area, &p.axes.1, (8, ey - 10), 1, dark);
     for (i, s) in p.series.iter().enumerate() {
         let (lx, ly) = (ex + 16, ey + 10 + 22 * i as i32);
         let _ = area.draw(&PathElement::new(
             vec![(lx, ly + 6), (lx + 24, ly + 6)],
             s.color.stroke_width(3),
         ));
-        font::draw(area, &s.label, (lx + 32, ly), 2, dark);
+        let _ = font::draw(area, &s.label, (lx + 32, ly), 2, dark);
     }
     Ok(())
 }

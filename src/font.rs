@@ -1,8 +1,10 @@
-//! A 5x7 bitmap font for the labels of the PNG outputs.
+//! A 5 x 7 pixel bitmap font for the labels of PNG outputs (the report plots, the demo's
+//! screenshots and headless figures).
 //!
 //! plotters draws text only through system fonts (its `ttf` feature needs fontconfig at build
-//! time and fonts at run time, both absent on a fresh Debian), so the demo draws its labels
-//! itself: one filled square per lit pixel, `scale` pixels wide.
+//! time and fonts at run time, both absent on a fresh Debian; without it its text routine
+//! panics), so labels are drawn here: one filled square per lit pixel, `scale` pixels wide.
+//! Characters without a glyph are drawn as `?`.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -99,6 +101,9 @@ const GLYPHS: &[(char, [u8; 7])] = &[
     ('~', [0x00, 0x00, 0x08, 0x15, 0x02, 0x00, 0x00]),
 ];
 
+/// Advance between characters (px at scale 1): five columns and one of spacing.
+const ADVANCE: i32 = 6;
+
 fn glyph(c: char) -> [u8; 7] {
     GLYPHS
         .iter()
@@ -107,38 +112,97 @@ fn glyph(c: char) -> [u8; 7] {
         .map_or([0; 7], |(_, rows)| *rows)
 }
 
-/// Width (px) of `text` at `scale`.
+/// Width (px) of `text` at `scale`, without the spacing after the last character.
 pub fn width(text: &str, scale: i32) -> i32 {
-    text.chars().count() as i32 * 6 * scale
+    (text.chars().count() as i32 * ADVANCE - 1).max(0) * scale
 }
 
-/// Draws `text` with its top-left corner at `(x, y)` (px). Drawing errors are ignored: a
-/// label is not worth failing a plot for.
+/// Draws `text` with its top-left corner at `(x, y)` (px of `area`).
 pub fn draw<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     text: &str,
     (x, y): (i32, i32),
     scale: i32,
-    color: RGBColor,
-) {
-    for (i, c) in text.chars().enumerate() {
-        let x0 = x + i as i32 * 6 * scale;
+    colour: RGBColor,
+) -> Result<(), String> {
+    draw_pixels(area, text, scale, colour, |u, v| (x + u * scale, y + v * scale))
+}
+
+/// Draws `text` turned 90 degrees counter-clockwise (reading upwards), its bottom-left corner
+/// at `(x, y)`: for the label of a vertical axis.
+pub fn draw_vertical<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    text: &str,
+    (x, y): (i32, i32),
+    scale: i32,
+    colour: RGBColor,
+) -> Result<(), String> {
+    draw_pixels(area, text, scale, colour, |u, v| (x + v * scale, y + 1 - (u + 1) * scale))
+}
+
+/// Draws every lit font pixel `(u, v)` (column along the text, row down) at `place(u, v)`.
+fn draw_pixels<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    text: &str,
+    scale: i32,
+    colour: RGBColor,
+    place: impl Fn(i32, i32) -> (i32, i32),
+) -> Result<(), String> {
+    for (k, c) in text.chars().enumerate() {
         for (row, bits) in glyph(c).iter().enumerate() {
             for col in 0..5 {
-                if bits & (0x10 >> col) != 0 {
-                    let px = x0 + col * scale;
-                    let py = y + row as i32 * scale;
-                    // A one-pixel rectangle has no area and would not be drawn.
-                    let _ = if scale <= 1 {
-                        area.draw_pixel((px, py), &color)
-                    } else {
-                        area.draw(&Rectangle::new(
-                            [(px, py), (px + scale - 1, py + scale - 1)],
-                            color.filled(),
-                        ))
-                    };
+                if bits & (0x10 >> col) == 0 {
+                    continue;
                 }
+                let (px, py) = place(k as i32 * ADVANCE + col, row as i32);
+                // A one-pixel rectangle has no area and would not be drawn.
+                let drawn = if scale <= 1 {
+                    area.draw_pixel((px, py), &colour)
+                } else {
+                    area.draw(&Rectangle::new([(px, py), (px + scale - 1, py + scale - 1)], colour.filled()))
+                };
+                drawn.map_err(|e| e.to_string())?;
             }
         }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn printable_ascii_has_glyphs_and_widths_add_up() {
+        // Printable ASCII except the few characters no label uses.
+        for c in (' '..='~').filter(|c| !"$&@\\`{}".contains(*c)) {
+            assert!(GLYPHS.iter().any(|(g, _)| *g == c), "{c:?} has no glyph");
+        }
+        assert!(GLYPHS.iter().all(|(_, rows)| rows.iter().all(|r| r & !0x1f == 0)), "a row wider than 5 px");
+        assert_eq!(width("ab", 2), 22);
+        assert_eq!(width("", 2), 0);
+    }
+
+    #[test]
+    fn draws_the_lit_pixels_only_and_turns_vertical_text() {
+        let mut buf = vec![0u8; 20 * 20 * 3];
+        {
+            let area = BitMapBackend::with_buffer(&mut buf, (20, 20)).into_drawing_area();
+            draw(&area, "1", (0, 0), 1, RGBColor(255, 255, 255)).unwrap();
+            draw_vertical(&area, "1", (10, 19), 1, RGBColor(255, 255, 255)).unwrap();
+        }
+        let lit = |x: usize, y: usize| buf[3 * (y * 20 + x)] == 255;
+        let bits = glyph('1');
+        for (row, b) in bits.iter().enumerate() {
+            for col in 0..5 {
+                let on = b & (0x10 >> col) != 0;
+                assert_eq!(lit(col, row), on, "upright ({col}, {row})");
+                // Turned: column `col` of the glyph goes up from y = 19, its row goes right.
+                assert_eq!(lit(10 + row, 19 - col), on, "vertical ({col}, {row})");
+            }
+        }
+        let total = buf.chunks(3).filter(|p| p[0] == 255).count();
+        let per_glyph: u32 = bits.iter().map(|b| b.count_ones()).sum();
+        assert_eq!(total as u32, 2 * per_glyph);
     }
 }

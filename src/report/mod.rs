@@ -1,0 +1,240 @@
+//! Reports: error against run time (`work-precision`) and the stability suite (`stability`).
+//!
+//! Both are reachable from the command line as `hairhandle report work-precision` and
+//! `hairhandle report stability` through [`ReportCommand`] and [`run`], and from code through
+//! [`work_precision::work_precision`] and [`stability::stability`] (the tests call those in
+//! their `quick` form). Everything is in SI units: time in s, positions in m, energies in J,
+//! curvatures in rad/m.
+//!
+//! Every integration of both reports goes through [`runner`], which drives the same IDA
+//! wrapper and the same consistent initial values as [`crate::simulation::StrandRun`] and adds
+//! what a report needs: a contact force scripted in time, a step budget (so that a hopeless run
+//! ends with a clear outcome in bounded time), samples of the centreline and the energy, and two
+//! fixed-step schemes of the kind real-time hair simulators use.
+//!
+//! The choice between the generated and the hand-written equations is made in exactly one
+//! place, [`dynamics_for`].
+
+pub mod plot;
+pub mod runner;
+pub mod scenes;
+pub mod stability;
+pub mod table;
+pub mod work_precision;
+
+use crate::dynamics::{Handwritten, StrandDynamics};
+use crate::model::{ModelError, StrandModel};
+use clap::Subcommand;
+use std::fmt;
+use std::path::PathBuf;
+
+/// `hairhandle report ...`.
+#[derive(Subcommand, Debug, Clone, PartialEq)]
+pub enum ReportCommand {
+    /// Error against run time: IDA's tolerance sweep (generated and hand-written equations,
+    /// analytic and difference-quotient Jacobian, quadrature orders) and fixed-step schemes,
+    /// against a tight reference; writes Markdown, CSV and a log-log plot.
+    WorkPrecision {
+        /// Output folder (created if missing).
+        #[arg(long, default_value = "out/work-precision")]
+        out: PathBuf,
+        /// Scenes to run (repeat the option or separate by commas): hanging, curly,
+        /// combing, long. Default: all.
+        #[arg(long, value_delimiter = ',')]
+        scene: Vec<String>,
+        /// A CI-sized run (short time spans, fewer tolerances; about a minute).
+        #[arg(long)]
+        quick: bool,
+        /// Timed repetitions of every run; the wall time reported is their median.
+        /// Default 3, or 1 with --quick.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=50))]
+        repeats: Option<u32>,
+    },
+    /// The stability suite: stiff, singular, extreme and invalid cases, each with what was
+    /// checked and its outcome; writes Markdown and CSV.
+    Stability {
+        /// Output folder (created if missing).
+        #[arg(long, default_value = "out/stability")]
+        out: PathBuf,
+        /// Cases to run (repeat or separate by commas). Default: all.
+        #[arg(long, value_delimiter = ',')]
+        case: Vec<String>,
+        /// Shorter time spans (for CI).
+        #[arg(long)]
+        quick: bool,
+    },
+}
+
+/// Runs a report command, with a progress bar on stderr, and prints where the results went.
+/// A stability case that misses its expected outcome is an error (after the files are written).
+pub fn run(cmd: ReportCommand) -> Result<(), Box<dyn std::error::Error>> {
+    match cmd {
+        ReportCommand::WorkPrecision { out, scene, quick, repeats } => {
+            let config = work_precision::Config {
+                scenes: scene,
+                quick,
+                repeats: repeats.map(|r| r as usize).unwrap_or(if quick { 1 } else { 3 }),
+                progress: true,
+            };
+            let report = work_precision::work_precision(&config)?;
+            let files = report.write(&out, &command_line())?;
+            for f in files {
+                println!("wrote {}", f.display());
+            }
+            for w in &report.warnings {
+                eprintln!("warning: {w}");
+            }
+        }
+        ReportCommand::Stability { out, case, quick } => {
+            let config = stability::Config { cases: case, quick, progress: true };
+            let report = stability::stability(&config)?;
+            let files = report.write(&out, &command_line())?;
+            for f in files {
+                println!("wrote {}", f.display());
+            }
+            let failed: Vec<&str> = report.cases.iter().filter(|c| !c.passed).map(|c| c.name.as_str()).collect();
+            if failed.is_empty() {
+                println!("stability: all {} cases met their expected outcome", report.cases.len());
+            } else {
+                // The files are written; the exit status tells a script that a case regressed.
+                return Err(format!(
+                    "stability: {} of {} cases did not meet their expected outcome: {} (details in {})",
+                    failed.len(),
+                    report.cases.len(),
+                    failed.join(", "),
+                    out.display()
+                )
+                .into());
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The command line as typed (for the reports' headers).
+fn command_line() -> String {
+    let args: Vec<String> = std::env::args().collect();
+    let mut parts = vec!["hairhandle".to_string()];
+    parts.extend(args.into_iter().skip(1));
+    parts.join(" ")
+}
+
+/// Which implementation of the strand equations (`docs/discretisation.md`) a run uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Equations {
+    /// The solver generated for the model's specification (`crate::solver`).
+    Generated,
+    /// The hand-written reference, [`Handwritten`].
+    Handwritten,
+}
+
+impl fmt::Display for Equations {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Equations::Generated => "generated",
+            Equations::Handwritten => "handwritten",
+        })
+    }
+}
+
+/// Why [`dynamics_for`] made no solver.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum SolverChoiceError {
+    /// The model is invalid (a typed error naming the parameter).
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// The requested implementation is not available for this model (e.g. no generated
+    /// solver compiled in); the text says why and how to get one.
+    #[error("{0}")]
+    Unavailable(String),
+}
+
+/// The equations for `model`: the one place where the reports choose between the generated
+/// and the hand-written solver. `contact`: whether a contact force will be set (a generated
+/// solver without the contact term must not receive one).
+///
+/// The model is validated first, so an invalid parameter is a [`SolverChoiceError::Model`].
+pub fn dynamics_for(
+    model: &StrandModel,
+    equations: Equations,
+    contact: bool,
+) -> Result<Box<dyn StrandDynamics>, SolverChoiceError> {
+    model.validate()?;
+    match equations {
+        Equations::Handwritten => Ok(Box::new(Handwritten::new(model.clone()))),
+        Equations::Generated => {
+            crate::solver::solver_for_needs(model, crate::solver::SolverKind::Generated, contact).map_err(|e| match e {
+                crate::solver::SolverError::Model(m) => SolverChoiceError::Model(m),
+                other => SolverChoiceError::Unavailable(other.to_string()),
+            })
+        }
+    }
+}
+
+/// The equations a report uses by default: generated when available for `model`, else
+/// hand-written.
+pub fn preferred_equations(model: &StrandModel, contact: bool) -> Equations {
+    match dynamics_for(model, Equations::Generated, contact) {
+        Ok(_) => Equations::Generated,
+        Err(_) => Equations::Handwritten,
+    }
+}
+
+/// Why a report could not be produced.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// A file or folder could not be written.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// An unknown scene name.
+    #[error("unknown scene `{0}` (known: {1})")]
+    UnknownScene(String, String),
+    /// An unknown stability case.
+    #[error("unknown stability case `{0}` (known: {1})")]
+    UnknownCase(String, String),
+    /// A reference solution could not be computed, so no error can be measured.
+    #[error("reference for scene {scene} failed: {why}")]
+    Reference {
+        /// The scene.
+        scene: String,
+        /// What went wrong.
+        why: String,
+    },
+    /// A solver could not be made for a scene's model.
+    #[error("scene {scene}: {source}")]
+    Solver {
+        /// The scene.
+        scene: String,
+        /// The cause.
+        source: SolverChoiceError,
+    },
+}
+
+/// Writes `text` to `path`, as a [`ReportError::Io`] on failure.
+pub(crate) fn write_file(path: &std::path::Path, text: &str) -> Result<(), ReportError> {
+    std::fs::write(path, text).map_err(|source| ReportError::Io { path: path.to_path_buf(), source })
+}
+
+/// Creates `dir` (and parents).
+pub(crate) fn create_dir(dir: &std::path::Path) -> Result<(), ReportError> {
+    std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.to_path_buf(), source })
+}
+
+/// A progress bar on stderr, or a hidden one.
+pub(crate) fn progress_bar(len: u64, visible: bool) -> indicatif::ProgressBar {
+    if !visible {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} {msg}")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}

@@ -1,0 +1,730 @@
+//! Integrating one strand for a report: IDA (as [`crate::simulation::StrandRun`] does it) or a
+//! fixed-step scheme, with a scripted contact force, a step budget and sampled output.
+//!
+//! Units: time s, curvatures rad/m, positions m, energies J, forces N.
+//!
+//! Differences to `StrandRun`, all of them deliberate:
+//! - the contact force can depend on time ([`ContactScript`]); the IDA problem sets it from the
+//!   `t` of every residual and Jacobian evaluation, so a moving contact is exact in time;
+//! - a force switched on abruptly ([`ContactScript::Step`]) is a discontinuity: the integrator
+//!   stops exactly there (`IDASetStopTime`) and restarts from consistent values (`IDAReInit`),
+//!   as one must for a DAE. (`StrandRun::advance` in `IDA_NORMAL` mode returns values
+//!   interpolated inside a step that may extend beyond the output time, so a contact set after
+//!   it takes effect only from IDA's internal time on.)
+//! - a step budget: IDA is stepped one internal step at a time (`IDA_ONE_STEP`, the same steps
+//!   as `IDA_NORMAL`, samples interpolated inside the step that passes them), and a run that
+//!   would need more steps than the budget ends with [`Outcome::StepBudget`];
+//! - after every sample the state is checked for non-finite values and for a blow-up.
+//!
+//! Initial values are consistent in the same way as in `StrandRun`
+//! ([`StrandProblem::consistent_start`]), and IDA gets the same options apart from the budget.
+
+use super::{dynamics_for, Equations, SolverChoiceError};
+use crate::dynamics::{energy, Energy, PointForce, StrandDynamics, StrandProblem};
+use crate::ida::{CallbackError, DaeProblem, Ida, IdaError, IdaOptions, IdaStats, Tolerance};
+use crate::model::kinematics::polyline;
+use crate::model::StrandModel;
+use nalgebra::{DMatrix, DMatrixViewMut, DVector, Vector3};
+use std::time::Instant;
+
+/// Any curvature above this (rad/m, a radius of curvature of 1 um, 45 times below a hair's
+/// radius) has no physical meaning: a run that reaches it has blown up.
+pub const BLOWUP_CURVATURE: f64 = 1e6;
+
+/// Eigenvalues of the mass matrix below this fraction of the largest are treated as zero by
+/// the pseudo-inverse of the symplectic Euler scheme (the same threshold as
+/// [`StrandProblem::consistent_yp`]).
+pub const PINV_RELATIVE_THRESHOLD: f64 = 1e-12;
+
+/// A contact force (on the strand) scripted in time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ContactScript {
+    /// A comb stroke over `[0, duration]` (s): the contact moves from arclength `s0` to `s1`
+    /// (m) along the smoothstep `3x^2 - 2x^3` of `x = t / duration`, and the force is
+    /// `force * sin^2(pi t / duration)` (N). Force and its rate vanish at both ends, so the
+    /// forcing is continuously differentiable in time; it is zero after `duration`.
+    Stroke {
+        /// Start arclength (m).
+        s0: f64,
+        /// End arclength (m).
+        s1: f64,
+        /// Stroke duration (s).
+        duration: f64,
+        /// Peak force (N).
+        force: Vector3<f64>,
+    },
+    /// A constant force `force` (N) at arclength `s` (m), switched on at `t_on` (s).
+    Step {
+        /// Switch-on time (s).
+        t_on: f64,
+        /// Arclength of the contact (m).
+        s: f64,
+        /// Force (N).
+        force: Vector3<f64>,
+    },
+}
+
+impl ContactScript {
+    /// The contact at time `t` (a step is on for `t > t_on`).
+    pub fn at(&self, t: f64) -> Option<PointForce> {
+        match *self {
+            ContactScript::Stroke { s0, s1, duration, force } => {
+                if !(0.0..=duration).contains(&t) {
+                    return None;
+                }
+                let x = t / duration;
+                let s = s0 + (s1 - s0) * x * x * (3.0 - 2.0 * x);
+                let w = (std::f64::consts::PI * x).sin().powi(2);
+                Some(PointForce { s, force: force * w })
+            }
+            ContactScript::Step { t_on, s, force } => (t > t_on).then_some(PointForce { s, force }),
+        }
+    }
+
+    /// The contact just after the switch of a [`ContactScript::Step`].
+    fn switched_on(&self) -> Option<PointForce> {
+        match *self {
+            ContactScript::Step { s, force, .. } => Some(PointForce { s, force }),
+            ContactScript::Stroke { .. } => None,
+        }
+    }
+
+    /// The time of a discontinuity, if any.
+    pub fn switch_time(&self) -> Option<f64> {
+        match *self {
+            ContactScript::Step { t_on, .. } => Some(t_on),
+            ContactScript::Stroke { .. } => None,
+        }
+    }
+}
+
+/// How to integrate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Method {
+    /// IDA (variable-order BDF, dense direct solver).
+    Ida {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance (rad/m on `q`, rad/(m s) on `v`).
+        atol: f64,
+        /// The solver's analytic Jacobian (else IDA's difference quotients).
+        analytic_jacobian: bool,
+    },
+    /// Semi-implicit (symplectic) Euler with fixed step `h` (s):
+    /// `v += h M(q)^+ f(q, v)`, then `q += h v`, with `M^+` the pseudo-inverse
+    /// ([`PINV_RELATIVE_THRESHOLD`]); the scheme of most real-time hair simulators.
+    SymplecticEuler {
+        /// Step (s).
+        h: f64,
+    },
+    /// Linearly implicit Euler with fixed step `h` (s): one Newton iteration of backward
+    /// Euler on the DAE, `y_{n+1} = y_n + h y'`, `F(y_n + h y', y') = 0`, from the previous
+    /// `y'`, with the exact iteration matrix (Baraff-Witkin style; stable, heavily damped).
+    LinearlyImplicitEuler {
+        /// Step (s).
+        h: f64,
+    },
+}
+
+impl Method {
+    /// A short label: `ida`, `symplectic-euler`, `implicit-euler`.
+    pub fn scheme(&self) -> &'static str {
+        match self {
+            Method::Ida { .. } => "ida",
+            Method::SymplecticEuler { .. } => "symplectic-euler",
+            Method::LinearlyImplicitEuler { .. } => "implicit-euler",
+        }
+    }
+}
+
+/// What to integrate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSpec {
+    /// The strand.
+    pub model: StrandModel,
+    /// Initial curvatures (rad/m), `2N`.
+    pub q0: Vec<f64>,
+    /// Initial rates (rad/(m s)), `2N`.
+    pub v0: Vec<f64>,
+    /// End time (s); the run starts at 0.
+    pub duration: f64,
+    /// Number of output intervals; samples at `duration * k / samples`, `k = 0..=samples`.
+    pub samples: usize,
+    /// The scripted contact, if any.
+    pub contact: Option<ContactScript>,
+    /// Which equations.
+    pub equations: Equations,
+    /// Largest number of steps (IDA's internal steps, or fixed steps).
+    pub step_budget: i64,
+    /// Centreline points sampled per segment (plus the tip).
+    pub per_segment: usize,
+}
+
+/// How a run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome {
+    /// Reached the end time; every sample is finite.
+    Finished,
+    /// Refused before integrating (a typed error: invalid input, invalid model, no solver).
+    Rejected {
+        /// `InvalidInput`, `Model`, `Unavailable`, ...
+        kind: String,
+        /// The error's message.
+        message: String,
+    },
+    /// IDA failed with a typed error at time `t`.
+    Failed {
+        /// IDA's internal time (s).
+        t: f64,
+        /// The SUNDIALS flag name (`IDA_ERR_FAIL`, `IDA_CONV_FAIL`, ...).
+        kind: String,
+        /// The error's message.
+        message: String,
+    },
+    /// The step budget ran out at time `t`.
+    StepBudget {
+        /// Time reached (s).
+        t: f64,
+        /// Steps taken.
+        steps: i64,
+    },
+    /// A fixed-step scheme (or, in principle, IDA) left the physical range.
+    BlewUp {
+        /// Time (s).
+        t: f64,
+        /// What was seen.
+        why: String,
+    },
+    /// The integrator returned non-finite values without an error (a silent NaN: a bug).
+    NonFinite {
+        /// Time (s).
+        t: f64,
+    },
+}
+
+impl Outcome {
+    /// `finished`, `rejected`, `failed`, `step-budget`, `blew-up`, `non-finite`.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Outcome::Finished => "finished",
+            Outcome::Rejected { .. } => "rejected",
+            Outcome::Failed { .. } => "failed",
+            Outcome::StepBudget { .. } => "step-budget",
+            Outcome::BlewUp { .. } => "blew-up",
+            Outcome::NonFinite { .. } => "non-finite",
+        }
+    }
+
+    /// Whether the run reached its end time.
+    pub fn finished(&self) -> bool {
+        matches!(self, Outcome::Finished)
+    }
+}
+
+impl std::fmt::Display for Outcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Outcome::Finished => write!(f, "finished"),
+            Outcome::Rejected { kind, message } => write!(f, "rejected ({kind}): {message}"),
+            Outcome::Failed { t, kind, message } => write!(f, "failed at t = {t:.6e} s ({kind}): {message}"),
+            Outcome::StepBudget { t, steps } => write!(f, "step budget exhausted at t = {t:.6e} s after {steps} steps"),
+            Outcome::BlewUp { t, why } => write!(f, "blew up at t = {t:.6e} s: {why}"),
+            Outcome::NonFinite { t } => write!(f, "non-finite state at t = {t:.6e} s without an error"),
+        }
+    }
+}
+
+/// Work counters of a run (IDA's, summed over restarts; or the fixed-step scheme's own).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// Steps.
+    pub steps: i64,
+    /// Residual evaluations (for fixed-step schemes: force or residual evaluations).
+    pub residual_evals: i64,
+    /// Residual evaluations spent on difference-quotient Jacobians.
+    pub jacobian_residual_evals: i64,
+    /// Jacobian evaluations (for symplectic Euler: mass-matrix evaluations).
+    pub jacobian_evals: i64,
+    /// Matrix factorisations (LU or eigen-decompositions).
+    pub linear_setups: i64,
+    /// Local error test failures.
+    pub error_test_fails: i64,
+    /// Nonlinear iterations.
+    pub nonlinear_iters: i64,
+    /// Nonlinear convergence failures.
+    pub nonlinear_conv_fails: i64,
+}
+
+impl Counters {
+    fn add(&mut self, s: &IdaStats) {
+        self.steps += s.steps;
+        self.residual_evals += s.residual_evals;
+        self.jacobian_residual_evals += s.jacobian_residual_evals;
+        self.jacobian_evals += s.jacobian_evals;
+        self.linear_setups += s.linear_setups;
+        self.error_test_fails += s.error_test_fails;
+        self.nonlinear_iters += s.nonlinear_iters;
+        self.nonlinear_conv_fails += s.nonlinear_conv_fails;
+    }
+}
+
+/// Samples of one run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trajectory {
+    /// Sample times (s), from 0 up to where the run ended.
+    pub times: Vec<f64>,
+    /// Centreline points (m) at each sample.
+    pub points: Vec<Vec<Vector3<f64>>>,
+    /// `(q, v)` at each sample.
+    pub states: Vec<Vec<f64>>,
+    /// Energies at each sample.
+    pub energies: Vec<Energy>,
+    /// Work done.
+    pub counters: Counters,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Wall time (s) of the whole run, set-up and sampling included.
+    pub wall_s: f64,
+    /// The equations' name (`StrandDynamics::name`).
+    pub solver: String,
+    /// The step actually used by a fixed-step scheme (s).
+    pub fixed_step: Option<f64>,
+}
+
+impl Trajectory {
+    fn empty(outcome: Outcome) -> Self {
+        Trajectory {
+            times: Vec::new(),
+            points: Vec::new(),
+            states: Vec::new(),
+            energies: Vec::new(),
+            counters: Counters::default(),
+            outcome,
+            wall_s: 0.0,
+            solver: String::new(),
+            fixed_step: None,
+        }
+    }
+
+    /// Largest `|E(t) - E(0)|` over the samples (J); 0 without samples.
+    pub fn max_energy_change(&self) -> f64 {
+        let Some(e0) = self.energies.first().map(Energy::total) else { return 0.0 };
+        self.energies.iter().map(|e| (e.total() - e0).abs()).fold(0.0, f64::max)
+    }
+
+    /// Largest `E(t) - E(0)` over the samples (J): the largest energy gain (0 if none).
+    pub fn max_energy_gain(&self) -> f64 {
+        let Some(e0) = self.energies.first().map(Energy::total) else { return 0.0 };
+        self.energies.iter().map(|e| e.total() - e0).fold(0.0, f64::max)
+    }
+
+    /// Whether any sample holds a non-finite number.
+    pub fn any_non_finite(&self) -> bool {
+        self.states.iter().flatten().any(|x| !x.is_finite())
+            || self.points.iter().flatten().any(|p| !p.iter().all(|x| x.is_finite()))
+    }
+}
+
+/// Distances between two runs' centrelines (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ErrorNorms {
+    /// Largest point distance at the final time.
+    pub final_max: f64,
+    /// Largest point distance over every sample (time-series max norm).
+    pub series_max: f64,
+    /// Root mean square point distance over every sample and point.
+    pub series_rms: f64,
+}
+
+/// The centreline distance of `run` from `reference`, if both finished on the same samples.
+pub fn error_norms(run: &Trajectory, reference: &Trajectory) -> Option<ErrorNorms> {
+    if !run.outcome.finished() || !reference.outcome.finished() || run.times.len() != reference.times.len() {
+        return None;
+    }
+    let (mut series_max, mut sum, mut count, mut final_max) = (0.0f64, 0.0, 0usize, 0.0f64);
+    let last = run.points.len().checked_sub(1)?;
+    for (k, (a, b)) in run.points.iter().zip(&reference.points).enumerate() {
+        if a.len() != b.len() || (run.times[k] - reference.times[k]).abs() > 1e-12 * (1.0 + reference.times[k]) {
+            return None;
+        }
+        for (p, r) in a.iter().zip(b) {
+            let d = (p - r).norm();
+            series_max = series_max.max(d);
+            sum += d * d;
+            count += 1;
+            if k == last {
+                final_max = final_max.max(d);
+            }
+        }
+    }
+    Some(ErrorNorms { final_max, series_max, series_rms: (sum / count.max(1) as f64).sqrt() })
+}
+
+/// Records samples and checks them.
+struct Recorder<'a> {
+    model: &'a StrandModel,
+    per_segment: usize,
+    out: Trajectory,
+}
+
+impl Recorder<'_> {
+    /// Records the sample `(t, y)`; returns an outcome if the state is unusable.
+    fn record(&mut self, t: f64, y: &[f64]) -> Option<Outcome> {
+        let dofs = self.model.dofs();
+        if y.iter().any(|x| !x.is_finite()) {
+            return Some(Outcome::NonFinite { t });
+        }
+        let (q, v) = y.split_at(dofs);
+        let kmax = q.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        self.out.times.push(t);
+        self.out.points.push(polyline(self.model, q, self.per_segment));
+        self.out.energies.push(energy(self.model, q, v));
+        self.out.states.push(y.to_vec());
+        (kmax > BLOWUP_CURVATURE).then(|| Outcome::BlewUp { t, why: format!("curvature {kmax:.3e} rad/m") })
+    }
+}
+
+/// The IDA problem: a strand's equations with a contact set from the time of each call.
+struct ScriptedProblem {
+    inner: StrandProblem,
+    script: Option<ContactScript>,
+    switched: bool,
+}
+
+impl ScriptedProblem {
+    fn apply(&mut self, t: f64) {
+        if let Some(script) = self.script {
+            let contact = match script {
+                ContactScript::Stroke { .. } => script.at(t),
+                ContactScript::Step { .. } => self.switched.then(|| script.switched_on()).flatten(),
+            };
+            self.inner.dynamics.set_contact(contact);
+        }
+    }
+}
+
+impl DaeProblem for ScriptedProblem {
+    fn len(&self) -> usize {
+        self.inner.len()
+    }
+
+    fn residual(&mut self, t: f64, y: &[f64], yp: &[f64], res: &mut [f64]) -> Result<(), CallbackError> {
+        self.apply(t);
+        self.inner.residual(t, y, yp, res)
+    }
+
+    fn has_jacobian(&self) -> bool {
+        true
+    }
+
+    fn jacobian(
+        &mut self,
+        t: f64,
+        cj: f64,
+        y: &[f64],
+        yp: &[f64],
+        jac: DMatrixViewMut<'_, f64>,
+    ) -> Result<(), CallbackError> {
+        self.apply(t);
+        self.inner.jacobian(t, cj, y, yp, jac)
+    }
+}
+
+/// The kind of a typed IDA error: its SUNDIALS name, or the variant.
+pub fn ida_error_kind(e: &IdaError) -> String {
+    match e {
+        IdaError::Solver { name, .. } => name.clone(),
+        IdaError::InvalidInput(_) => "InvalidInput".into(),
+        IdaError::NullPointer { .. } => "NullPointer".into(),
+    }
+}
+
+fn choice_kind(e: &SolverChoiceError) -> &'static str {
+    match e {
+        SolverChoiceError::Model(_) => "Model",
+        SolverChoiceError::Unavailable(_) => "Unavailable",
+    }
+}
+
+/// Integrates `spec` with `method`. Never panics on bad input: every problem becomes an
+/// [`Outcome`].
+pub fn integrate(spec: &RunSpec, method: Method) -> Trajectory {
+    let start = Instant::now();
+    let mut out = match check_spec(spec) {
+        Err(outcome) => Trajectory::empty(outcome),
+        Ok(()) => match dynamics_for(&spec.model, spec.equations, spec.contact.is_some()) {
+            Err(e) => Trajectory::empty(Outcome::Rejected { kind: choice_kind(&e).into(), message: e.to_string() }),
+            Ok(dynamics) => match method {
+                Method::Ida { rtol, atol, analytic_jacobian } => run_ida(spec, dynamics, rtol, atol, analytic_jacobian),
+                Method::SymplecticEuler { h } => run_fixed(spec, dynamics, h, false),
+                Method::LinearlyImplicitEuler { h } => run_fixed(spec, dynamics, h, true),
+            },
+        },
+    };
+    out.wall_s = start.elapsed().as_secs_f64();
+    out
+}
+
+fn check_spec(spec: &RunSpec) -> Result<(), Outcome> {
+    let bad = |message: String| Err(Outcome::Rejected { kind: "InvalidInput".into(), message });
+    let dofs = spec.model.dofs();
+    if spec.q0.len() != dofs || spec.v0.len() != dofs {
+        return bad(format!("q0 and v0 need {dofs} entries, got {} and {}", spec.q0.len(), spec.v0.len()));
+    }
+    if !(spec.duration.is_finite() && spec.duration > 0.0) {
+        return bad(format!("duration = {} s must be finite and > 0", spec.duration));
+    }
+    if spec.samples == 0 || spec.per_segment == 0 || spec.step_budget < 1 {
+        return bad("samples, per_segment and step_budget must be at least 1".into());
+    }
+    let finite = |f: &Vector3<f64>| f.iter().all(|x| x.is_finite());
+    match spec.contact {
+        Some(ContactScript::Stroke { s0, s1, duration, force })
+            if !(s0.is_finite() && s1.is_finite() && duration.is_finite() && duration > 0.0 && finite(&force)) =>
+        {
+            bad(format!("stroke needs finite arclengths and force and a duration > 0 (s0 = {s0}, s1 = {s1}, duration = {duration})"))
+        }
+        Some(ContactScript::Step { t_on, s, force }) if !(t_on.is_finite() && s.is_finite() && finite(&force)) => {
+            bad(format!("step contact needs finite t_on, s and force (t_on = {t_on}, s = {s})"))
+        }
+        _ => Ok(()),
+    }
+}
+
+fn run_ida(spec: &RunSpec, dynamics: Box<dyn StrandDynamics>, rtol: f64, atol: f64, analytic: bool) -> Trajectory {
+    let solver = dynamics.name();
+    let mut problem = ScriptedProblem { inner: StrandProblem::new(dynamics), script: spec.contact, switched: false };
+    let switch = spec.contact.and_then(|c| c.switch_time()).filter(|&t| t < spec.duration);
+    if switch.is_some_and(|t| t <= 0.0) {
+        problem.switched = true;
+    }
+    problem.apply(0.0);
+    let y0: Vec<f64> = spec.q0.iter().chain(&spec.v0).copied().collect();
+    let mut rec = Recorder { model: &spec.model, per_segment: spec.per_segment, out: Trajectory::empty(Outcome::Finished) };
+    rec.out.solver = solver;
+    if y0.iter().any(|x| !x.is_finite()) {
+        rec.out.outcome = Outcome::Rejected { kind: "InvalidInput".into(), message: "initial state has a non-finite entry".into() };
+        return rec.out;
+    }
+    let (y0, yp0) = match problem.inner.consistent_start(&y0) {
+        Ok(start) => start,
+        Err(e) => {
+            rec.out.outcome = Outcome::Rejected { kind: "InvalidInput".into(), message: e.to_string() };
+            return rec.out;
+        }
+    };
+    let opts = IdaOptions {
+        rtol,
+        atol: Tolerance::Scalar(atol),
+        max_steps: Some(spec.step_budget),
+        use_analytic_jacobian: analytic,
+        ..IdaOptions::default()
+    };
+    let mut ida = match Ida::new(problem, 0.0, &y0, &yp0, &opts) {
+        Ok(ida) => ida,
+        Err(e) => {
+            rec.out.outcome = Outcome::Rejected { kind: ida_error_kind(&e), message: e.to_string() };
+            return rec.out;
+        }
+    };
+    if let Some(o) = rec.record(0.0, &y0) {
+        rec.out.outcome = o;
+        return rec.out;
+    }
+    let mut pending = switch.filter(|&t| t > 0.0);
+    if let Some(ts) = pending {
+        if let Err(e) = ida.set_stop_time(ts) {
+            rec.out.outcome = Outcome::Rejected { kind: ida_error_kind(&e), message: e.to_string() };
+            return rec.out;
+        }
+    }
+    let mut counters = Counters::default();
+    let fail = |e: IdaError, ida: &Ida<ScriptedProblem>, counters: &Counters| -> Outcome {
+        let t = ida.current_time();
+        match &e {
+            IdaError::Solver { name, .. } if name == "IDA_TOO_MUCH_WORK" => {
+                Outcome::StepBudget { t, steps: counters.steps + ida.stats().steps }
+            }
+            _ => Outcome::Failed { t, kind: ida_error_kind(&e), message: e.to_string() },
+        }
+    };
+    // One internal step at a time (IDA_ONE_STEP: the same steps as IDA_NORMAL), so that the
+    // step budget is exact; samples are interpolated inside the step that passes them.
+    let times: Vec<f64> = (1..=spec.samples).map(|k| spec.duration * k as f64 / spec.samples as f64).collect();
+    let mut next = 0;
+    let mut outcome = Outcome::Finished;
+    'run: while next < times.len() {
+        let steps = counters.steps + ida.stats().steps;
+        if steps >= spec.step_budget {
+            outcome = Outcome::StepBudget { t: ida.current_time(), steps };
+            break 'run;
+        }
+        // With a stop time at the switch, IDA stops exactly there.
+        if let Err(e) = ida.step(pending.unwrap_or(spec.duration)) {
+            outcome = fail(e, &ida, &counters);
+            break 'run;
+        }
+        let tn = ida.current_time();
+        while next < times.len() && times[next] <= tn {
+            let t = times[next];
+            let y = match ida.interpolate(t) {
+                Ok(state) => state.y.to_vec(),
+                Err(e) => {
+                    outcome = Outcome::Failed { t, kind: ida_error_kind(&e), message: e.to_string() };
+                    break 'run;
+                }
+            };
+            if let Some(o) = rec.record(t, &y) {
+                outcome = o;
+                break 'run;
+            }
+            next += 1;
+        }
+        if let Some(ts) = pending.filter(|&ts| tn >= ts) {
+            // At the discontinuity: restart from consistent values with the force on.
+            pending = None;
+            let y = match ida.interpolate(ts) {
+                Ok(state) => state.y.to_vec(),
+                Err(e) => {
+                    outcome = Outcome::Failed { t: ts, kind: ida_error_kind(&e), message: e.to_string() };
+                    break 'run;
+                }
+            };
+            counters.add(&ida.stats());
+            let problem = ida.problem_mut();
+            problem.switched = true;
+            problem.apply(ts);
+            let (y, yp) = match problem.inner.consistent_start(&y) {
+                Ok(start) => start,
+                Err(e) => {
+                    outcome = Outcome::Failed { t: ts, kind: "InvalidInput".into(), message: e.to_string() };
+                    break 'run;
+                }
+            };
+            if let Err(e) = ida.reinit(ts, &y, &yp) {
+                outcome = Outcome::Failed { t: ts, kind: ida_error_kind(&e), message: e.to_string() };
+                break 'run;
+            }
+        }
+    }
+    counters.add(&ida.stats());
+    rec.out.counters = counters;
+    rec.out.outcome = outcome;
+    rec.out
+}
+
+/// Symmetric pseudo-inverse solve `M^+ f` (eigenvalues below the threshold dropped).
+fn pinv_solve(m: &DMatrix<f64>, f: &DVector<f64>) -> DVector<f64> {
+    let eig = m.clone().symmetric_eigen();
+    let top = eig.eigenvalues.amax();
+    let mut x = DVector::zeros(f.len());
+    for (i, &lambda) in eig.eigenvalues.iter().enumerate() {
+        if lambda > PINV_RELATIVE_THRESHOLD * top {
+            let u = eig.eigenvectors.column(i);
+            x += u * (u.dot(f) / lambda);
+        }
+    }
+    x
+}
+
+fn run_fixed(spec: &RunSpec, mut dynamics: Box<dyn StrandDynamics>, h: f64, implicit: bool) -> Trajectory {
+    let mut rec = Recorder { model: &spec.model, per_segment: spec.per_segment, out: Trajectory::empty(Outcome::Finished) };
+    rec.out.solver = dynamics.name();
+    if !(h.is_finite() && h > 0.0) {
+        rec.out.outcome = Outcome::Rejected { kind: "InvalidInput".into(), message: format!("step h = {h} s must be finite and > 0") };
+        return rec.out;
+    }
+    let dofs = spec.model.dofs();
+    let interval = spec.duration / spec.samples as f64;
+    let per_sample = (interval / h).round().max(1.0) as usize;
+    let h = interval / per_sample as f64;
+    rec.out.fixed_step = Some(h);
+    let set_contact = |d: &mut dyn StrandDynamics, t: f64| {
+        if let Some(c) = spec.contact {
+            d.set_contact(c.at(t));
+        }
+    };
+    let mut y: Vec<f64> = spec.q0.iter().chain(&spec.v0).copied().collect();
+    if y.iter().any(|x| !x.is_finite()) {
+        rec.out.outcome = Outcome::Rejected { kind: "InvalidInput".into(), message: "initial state has a non-finite entry".into() };
+        return rec.out;
+    }
+    set_contact(dynamics.as_mut(), 0.0);
+    let mut problem = StrandProblem::new(dynamics);
+    let mut yp = problem.consistent_yp(&y);
+    let mut dynamics = problem.dynamics;
+    let mut c = Counters { jacobian_evals: 1, linear_setups: 1, residual_evals: 1, ..Counters::default() };
+    if let Some(o) = rec.record(0.0, &y) {
+        rec.out.outcome = o;
+        return rec.out;
+    }
+    let mut m = DMatrix::zeros(dofs, dofs);
+    let mut f = vec![0.0; dofs];
+    let mut jac = DMatrix::zeros(2 * dofs, 2 * dofs);
+    let mut res = vec![0.0; 2 * dofs];
+    let mut step = 0usize;
+    let mut outcome = Outcome::Finished;
+    'samples: for k in 1..=spec.samples {
+        for _ in 0..per_sample {
+            let t = step as f64 * h;
+            if step as i64 >= spec.step_budget {
+                outcome = Outcome::StepBudget { t, steps: step as i64 };
+                break 'samples;
+            }
+            if implicit {
+                set_contact(dynamics.as_mut(), t + h);
+                let trial: Vec<f64> = y.iter().zip(&yp).map(|(a, b)| a + h * b).collect();
+                dynamics.residual(&trial, &yp, &mut res);
+                dynamics.jacobian(1.0 / h, &trial, &yp, &mut jac);
+                c.residual_evals += 1;
+                c.jacobian_evals += 1;
+                c.linear_setups += 1;
+                let a = &jac * h;
+                let Some(d) = a.lu().solve(&DVector::from_column_slice(&res)) else {
+                    outcome = Outcome::BlewUp { t, why: "singular iteration matrix".into() };
+                    break 'samples;
+                };
+                for (p, dp) in yp.iter_mut().zip(d.iter()) {
+                    *p -= dp;
+                }
+                for (x, p) in y.iter_mut().zip(&yp) {
+                    *x += h * p;
+                }
+            } else {
+                set_contact(dynamics.as_mut(), t);
+                let (q, v) = y.split_at(dofs);
+                dynamics.mass_matrix(q, &mut m);
+                dynamics.forces(q, v, &mut f);
+                c.residual_evals += 1;
+                c.jacobian_evals += 1;
+                c.linear_setups += 1;
+                let a = pinv_solve(&m, &DVector::from_column_slice(&f));
+                let (q, v) = y.split_at_mut(dofs);
+                for i in 0..dofs {
+                    v[i] += h * a[i];
+                    q[i] += h * v[i];
+                }
+            }
+            step += 1;
+            c.steps += 1;
+            let kmax = y[..dofs].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            if y.iter().any(|x| !x.is_finite()) || kmax > BLOWUP_CURVATURE {
+                let why = if kmax.is_finite() && y.iter().all(|x| x.is_finite()) {
+                    format!("curvature {kmax:.3e} rad/m")
+                } else {
+                    "non-finite state".into()
+                };
+                outcome = Outcome::BlewUp { t: step as f64 * h, why };
+                break 'samples;
+            }
+        }
+        let t = spec.duration * k as f64 / spec.samples as f64;
+        if let Some(o) = rec.record(t, &y) {
+            outcome = o;
+            break 'samples;
+        }
+    }
+    rec.out.counters = c;
+    rec.out.outcome = outcome;
+    rec.out
+}

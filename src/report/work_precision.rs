@@ -1,0 +1,648 @@
+//! Error against run time (work-precision): what each unit of run time buys.
+//!
+//! For every scene ([`super::scenes`]):
+//! 1. **References** (hand-written equations, analytic Jacobian): `rtol = atol = 1e-12` at the
+//!    scene's quadrature `G = 4`, checked against a tighter run at `rtol = atol = 1e-13` (the
+//!    report gives their distance, which bounds the reference's own error); and a `G = 8` run
+//!    at `1e-12`, the reference for the quadrature comparison (the quadrature order changes the
+//!    discrete model, so the `G = 4` reference cannot judge it).
+//! 2. **IDA sweeps** over `rtol = 1e-2 .. 1e-10` with `atol = rtol` (rad/m and rad/(m s)):
+//!    generated and hand-written equations, each with the analytic and the difference-quotient
+//!    Jacobian, at `G = 4`; and `G = 2, 3, 4, 6` with the hand-written equations (which serve
+//!    every `G`).
+//! 3. **Fixed-step schemes** at 1 ms and 0.1 ms: symplectic Euler and linearly implicit
+//!    Euler (see [`Method`]), on the preferred equations.
+//!
+//! Each run records its wall time (median of `repeats` runs; set-up and sampling included),
+//! IDA's counters, and the distance of its centreline from the reference's (m): largest
+//! point distance at the final time, over all samples, and the RMS over all samples and points
+//! (4 points per segment plus the tip). Counters are deterministic; wall times are not.
+
+use super::plot::{self, Curve, Panel};
+use super::runner::{error_norms, integrate, Counters, ErrorNorms, Method, Outcome, RunSpec, Trajectory};
+use super::scenes::{self, Scene, SCENES};
+use super::table::{median, ms, raw, sci, Table};
+use super::{create_dir, dynamics_for, preferred_equations, progress_bar, write_file, Equations, ReportError, SolverChoiceError};
+use std::path::{Path, PathBuf};
+
+/// What to run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Config {
+    /// Scene names (empty: all of [`SCENES`]).
+    pub scenes: Vec<String>,
+    /// Short time spans and fewer tolerances.
+    pub quick: bool,
+    /// Timed repetitions per run (at least 1).
+    pub repeats: usize,
+    /// Show a progress bar on stderr.
+    pub progress: bool,
+}
+
+/// Reference tolerance (`rtol = atol`).
+pub const REFERENCE_RTOL: f64 = 1e-12;
+/// Tolerance of the run that checks the reference.
+pub const CHECK_RTOL: f64 = 1e-13;
+/// Quadrature order of the reference for the quadrature comparison.
+pub const HIGH_QUADRATURE: usize = 8;
+/// Quadrature orders compared.
+pub const QUADRATURES: [usize; 4] = [2, 3, 4, 6];
+/// Step budget of each run (IDA steps; references too).
+pub const STEP_BUDGET: i64 = 3_000_000;
+/// Centreline points per segment used for the errors.
+pub const POINTS_PER_SEGMENT: usize = 4;
+
+/// The tolerances swept.
+pub fn tolerances(quick: bool) -> Vec<f64> {
+    if quick {
+        vec![1e-2, 1e-4, 1e-6, 1e-8]
+    } else {
+        (2..=10).map(|k| 10f64.powi(-k)).collect()
+    }
+}
+
+/// Fixed steps (s).
+pub fn fixed_steps(quick: bool) -> Vec<f64> {
+    if quick {
+        vec![1e-3]
+    } else {
+        vec![1e-3, 1e-4]
+    }
+}
+
+/// Which comparison a row belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Family {
+    /// Generated vs hand-written, analytic vs difference-quotient Jacobian (`G = 4`).
+    Solver,
+    /// Quadrature order (against the `G = 8` reference).
+    Quadrature,
+    /// Fixed-step schemes (against the `G = 4` reference).
+    FixedStep,
+}
+
+impl Family {
+    /// `solver`, `quadrature`, `fixed-step`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Family::Solver => "solver",
+            Family::Quadrature => "quadrature",
+            Family::FixedStep => "fixed-step",
+        }
+    }
+}
+
+/// One measured run (or one unavailable variant).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    /// Scene name.
+    pub scene: String,
+    /// Comparison.
+    pub family: Family,
+    /// `ida`, `symplectic-euler` or `implicit-euler`.
+    pub scheme: &'static str,
+    /// Equations.
+    pub equations: Equations,
+    /// `analytic` or `dq` (IDA only).
+    pub jacobian: Option<&'static str>,
+    /// Gauss-Legendre points per segment.
+    pub quadrature: usize,
+    /// IDA's `rtol` (= `atol`).
+    pub rtol: Option<f64>,
+    /// Fixed step (s).
+    pub h: Option<f64>,
+    /// Median wall time (s).
+    pub wall_median_s: f64,
+    /// Shortest wall time (s).
+    pub wall_min_s: f64,
+    /// Timed repetitions.
+    pub repeats: usize,
+    /// Counters (of the first repetition; all repetitions agree, see `deterministic`).
+    pub counters: Counters,
+    /// Whether every repetition gave the same counters.
+    pub deterministic: bool,
+    /// Distance from the reference (m), if the run finished.
+    pub errors: Option<ErrorNorms>,
+    /// Which reference.
+    pub reference: String,
+    /// How the run ended.
+    pub outcome: Outcome,
+}
+
+impl Row {
+    /// A label for plots and tables, e.g. `IDA handwritten analytic G4`.
+    pub fn variant(&self) -> String {
+        match self.scheme {
+            "ida" => format!("IDA {} {} G{}", self.equations, self.jacobian.unwrap_or("?"), self.quadrature),
+            s => format!("{s} {} G{}", self.equations, self.quadrature),
+        }
+    }
+}
+
+/// The reference and its check for one scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReferenceCheck {
+    /// Scene name.
+    pub scene: String,
+    /// Quadrature of the reference.
+    pub quadrature: usize,
+    /// Reference tolerance.
+    pub rtol: f64,
+    /// The check's tolerance (None: no check run).
+    pub check_rtol: Option<f64>,
+    /// Distance between reference and check (m).
+    pub difference: Option<ErrorNorms>,
+    /// Reference counters.
+    pub counters: Counters,
+    /// Reference wall time (s).
+    pub wall_s: f64,
+    /// Check counters.
+    pub check_counters: Option<Counters>,
+}
+
+/// A scene as run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneSummary {
+    /// Name.
+    pub name: String,
+    /// Description.
+    pub description: String,
+    /// Segments.
+    pub segments: usize,
+    /// Time span (s).
+    pub duration: f64,
+    /// Output intervals.
+    pub samples: usize,
+    /// Strand length (m).
+    pub length: f64,
+}
+
+/// The whole report.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Report {
+    /// Quick mode?
+    pub quick: bool,
+    /// Repetitions.
+    pub repeats: usize,
+    /// Scenes.
+    pub scenes: Vec<SceneSummary>,
+    /// References and their checks.
+    pub references: Vec<ReferenceCheck>,
+    /// Every measured run.
+    pub rows: Vec<Row>,
+    /// Things the reader should know (unavailable solvers, failed plots, ...).
+    pub warnings: Vec<String>,
+}
+
+fn spec(scene: &Scene, quadrature: usize, equations: Equations) -> RunSpec {
+    let mut model = scene.model.clone();
+    model.quadrature = quadrature;
+    RunSpec {
+        q0: scene.q0.clone(),
+        v0: vec![0.0; model.dofs()],
+        model,
+        duration: scene.duration,
+        samples: scene.samples,
+        contact: scene.contact,
+        equations,
+        step_budget: STEP_BUDGET,
+        per_segment: POINTS_PER_SEGMENT,
+    }
+}
+
+fn ida(rtol: f64, analytic: bool) -> Method {
+    Method::Ida { rtol, atol: rtol, analytic_jacobian: analytic }
+}
+
+/// Runs longer than this (s) are timed once: their timing noise is small anyway.
+pub const RETIME_BELOW_S: f64 = 20.0;
+
+/// Runs `repeats` times (only once if the first run does not finish or takes longer than
+/// [`RETIME_BELOW_S`]).
+fn timed(spec: &RunSpec, method: Method, repeats: usize, bar: &indicatif::ProgressBar) -> (Trajectory, Vec<f64>, bool) {
+    let first = integrate(spec, method);
+    bar.inc(1);
+    let mut walls = vec![first.wall_s];
+    let mut deterministic = true;
+    if first.outcome.finished() && first.wall_s < RETIME_BELOW_S {
+        for _ in 1..repeats {
+            let again = integrate(spec, method);
+            bar.inc(1);
+            walls.push(again.wall_s);
+            deterministic &= again.counters == first.counters;
+        }
+    } else {
+        bar.inc(repeats.saturating_sub(1) as u64);
+    }
+    (first, walls, deterministic)
+}
+
+/// Runs the report.
+pub fn work_precision(config: &Config) -> Result<Report, ReportError> {
+    let names: Vec<String> = if config.scenes.is_empty() {
+        SCENES.iter().map(|s| s.to_string()).collect()
+    } else {
+        config.scenes.clone()
+    };
+    let mut list = Vec::new();
+    for n in &names {
+        list.push(scenes::scene(n, config.quick).ok_or_else(|| ReportError::UnknownScene(n.clone(), SCENES.join(", ")))?);
+    }
+    let repeats = config.repeats.max(1);
+    let rtols = tolerances(config.quick);
+    let steps = fixed_steps(config.quick);
+    // Runs per scene: 3 references + (4 solver variants + 3 extra quadratures) x tolerances + 2 schemes x steps.
+    let per_scene = 3 + (4 + QUADRATURES.len() - 1) * rtols.len() * repeats + 2 * steps.len() * repeats;
+    let bar = progress_bar((per_scene * list.len()) as u64, config.progress);
+    let mut report = Report { quick: config.quick, repeats, scenes: Vec::new(), references: Vec::new(), rows: Vec::new(), warnings: Vec::new() };
+    for scene in &list {
+        run_scene(scene, repeats, &rtols, &steps, &bar, &mut report)?;
+    }
+    bar.finish_and_clear();
+    Ok(report)
+}
+
+fn reference(scene: &Scene, quadrature: usize, rtol: f64, bar: &indicatif::ProgressBar) -> Result<Trajectory, ReportError> {
+    bar.set_message(format!("{}: reference G{quadrature} rtol {rtol:e}", scene.name));
+    let r = integrate(&spec(scene, quadrature, Equations::Handwritten), ida(rtol, true));
+    bar.inc(1);
+    if r.outcome.finished() {
+        Ok(r)
+    } else {
+        Err(ReportError::Reference { scene: scene.name.into(), why: format!("G{quadrature} rtol {rtol:e}: {}", r.outcome) })
+    }
+}
+
+fn run_scene(
+    scene: &Scene,
+    repeats: usize,
+    rtols: &[f64],
+    steps: &[f64],
+    bar: &indicatif::ProgressBar,
+    report: &mut Report,
+) -> Result<(), ReportError> {
+    let contact = scene.contact.is_some();
+    report.scenes.push(SceneSummary {
+        name: scene.name.into(),
+        description: scene.description.clone(),
+        segments: scene.model.segments(),
+        duration: scene.duration,
+        samples: scene.samples,
+        length: scene.model.length(),
+    });
+    let g4 = scene.model.quadrature;
+    let reference4 = reference(scene, g4, REFERENCE_RTOL, bar)?;
+    let check = reference(scene, g4, CHECK_RTOL, bar)?;
+    report.references.push(ReferenceCheck {
+        scene: scene.name.into(),
+        quadrature: g4,
+        rtol: REFERENCE_RTOL,
+        check_rtol: Some(CHECK_RTOL),
+        difference: error_norms(&check, &reference4),
+        counters: reference4.counters,
+        wall_s: reference4.wall_s,
+        check_counters: Some(check.counters),
+    });
+    let reference8 = reference(scene, HIGH_QUADRATURE, REFERENCE_RTOL, bar)?;
+    report.references.push(ReferenceCheck {
+        scene: scene.name.into(),
+        quadrature: HIGH_QUADRATURE,
+        rtol: REFERENCE_RTOL,
+        check_rtol: None,
+        difference: None,
+        counters: reference8.counters,
+        wall_s: reference8.wall_s,
+        check_counters: None,
+    });
+    let ref4_label = format!("G{g4} rtol {REFERENCE_RTOL:e}");
+    let ref8_label = format!("G{HIGH_QUADRATURE} rtol {REFERENCE_RTOL:e}");
+    let row = |family, scheme, equations, jacobian, quadrature, rtol, h, traj: &Trajectory, walls: &[f64], det, reference: &Trajectory, label: &str| Row {
+        scene: scene.name.into(),
+        family,
+        scheme,
+        equations,
+        jacobian,
+        quadrature,
+        rtol,
+        h,
+        wall_median_s: median(walls),
+        wall_min_s: walls.iter().copied().fold(f64::INFINITY, f64::min),
+        repeats: walls.len(),
+        counters: traj.counters,
+        deterministic: det,
+        errors: error_norms(traj, reference),
+        reference: label.to_string(),
+        outcome: traj.outcome.clone(),
+    };
+    let unavailable = |family, equations, jacobian, quadrature, e: &SolverChoiceError| Row {
+        scene: scene.name.into(),
+        family,
+        scheme: "ida",
+        equations,
+        jacobian,
+        quadrature,
+        rtol: None,
+        h: None,
+        wall_median_s: f64::NAN,
+        wall_min_s: f64::NAN,
+        repeats: 0,
+        counters: Counters::default(),
+        deterministic: true,
+        errors: None,
+        reference: String::new(),
+        outcome: Outcome::Rejected { kind: "Unavailable".into(), message: e.to_string() },
+    };
+    // Solver and Jacobian variants at the scene's quadrature.
+    for equations in [Equations::Generated, Equations::Handwritten] {
+        for (jacobian, analytic) in [("analytic", true), ("dq", false)] {
+            if let Err(e) = dynamics_for(&scene.model, equations, contact) {
+                let msg = format!("{}: {equations} equations unavailable: {e}", scene.name);
+                if !report.warnings.contains(&msg) {
+                    report.warnings.push(msg);
+                }
+                report.rows.push(unavailable(Family::Solver, equations, Some(jacobian), g4, &e));
+                bar.inc((rtols.len() * repeats) as u64);
+                continue;
+            }
+            for &rtol in rtols {
+                bar.set_message(format!("{}: IDA {equations} {jacobian} rtol {rtol:e}", scene.name));
+                let s = spec(scene, g4, equations);
+                let (traj, walls, det) = timed(&s, ida(rtol, analytic), repeats, bar);
+                report.rows.push(row(Family::Solver, "ida", equations, Some(jacobian), g4, Some(rtol), None, &traj, &walls, det, &reference4, &ref4_label));
+                if equations == Equations::Handwritten && analytic {
+                    // The same run judged against the high-quadrature reference.
+                    report.rows.push(row(Family::Quadrature, "ida", equations, Some(jacobian), g4, Some(rtol), None, &traj, &walls, det, &reference8, &ref8_label));
+                }
+            }
+        }
+    }
+    // Other quadrature orders (hand-written equations serve every order).
+    for &g in QUADRATURES.iter().filter(|&&g| g != g4) {
+        for &rtol in rtols {
+            bar.set_message(format!("{}: IDA handwritten G{g} rtol {rtol:e}", scene.name));
+            let s = spec(scene, g, Equations::Handwritten);
+            let (traj, walls, det) = timed(&s, ida(rtol, true), repeats, bar);
+            report.rows.push(row(Family::Quadrature, "ida", Equations::Handwritten, Some("analytic"), g, Some(rtol), None, &traj, &walls, det, &reference8, &ref8_label));
+        }
+    }
+    // Fixed-step schemes.
+    let equations = preferred_equations(&scene.model, contact);
+    for &h in steps {
+        for method in [Method::SymplecticEuler { h }, Method::LinearlyImplicitEuler { h }] {
+            bar.set_message(format!("{}: {} h {h:e}", scene.name, method.scheme()));
+            let s = spec(scene, g4, equations);
+            let (traj, walls, det) = timed(&s, method, repeats, bar);
+            report.rows.push(row(Family::FixedStep, method.scheme(), equations, None, g4, None, traj.fixed_step, &traj, &walls, det, &reference4, &ref4_label));
+        }
+    }
+    Ok(())
+}
+
+impl Report {
+    /// The rows of one scene and family.
+    pub fn rows_of(&self, scene: &str, family: Family) -> Vec<&Row> {
+        self.rows.iter().filter(|r| r.scene == scene && r.family == family).collect()
+    }
+
+    /// All rows as a CSV table.
+    pub fn csv(&self) -> Table {
+        let mut t = Table::new(&[
+            "scene", "family", "scheme", "equations", "jacobian", "quadrature", "rtol", "atol", "h_s", "reference",
+            "wall_median_s", "wall_min_s", "repeats", "steps", "residual_evals", "jacobian_residual_evals",
+            "jacobian_evals", "linear_setups", "error_test_fails", "nonlinear_conv_fails", "err_final_max_m",
+            "err_series_max_m", "err_series_rms_m", "deterministic", "outcome",
+        ]);
+        for r in &self.rows {
+            let c = &r.counters;
+            t.push(vec![
+                r.scene.clone(),
+                r.family.label().into(),
+                r.scheme.into(),
+                r.equations.to_string(),
+                r.jacobian.unwrap_or("").into(),
+                r.quadrature.to_string(),
+                raw(r.rtol),
+                raw(r.rtol),
+                raw(r.h),
+                r.reference.clone(),
+                raw(Some(r.wall_median_s).filter(|x| x.is_finite())),
+                raw(Some(r.wall_min_s).filter(|x| x.is_finite())),
+                r.repeats.to_string(),
+                c.steps.to_string(),
+                c.residual_evals.to_string(),
+                c.jacobian_residual_evals.to_string(),
+                c.jacobian_evals.to_string(),
+                c.linear_setups.to_string(),
+                c.error_test_fails.to_string(),
+                c.nonlinear_conv_fails.to_string(),
+                raw(r.errors.map(|e| e.final_max)),
+                raw(r.errors.map(|e| e.series_max)),
+                raw(r.errors.map(|e| e.series_rms)),
+                r.deterministic.to_string(),
+                r.outcome.to_string(),
+            ]);
+        }
+        t
+    }
+
+    fn reference_table(&self) -> Table {
+        let mut t = Table::new(&[
+            "scene", "reference", "steps", "residual evals", "wall (ms)", "check", "check steps",
+            "difference final (m)", "difference series max (m)", "difference series RMS (m)",
+        ]);
+        for r in &self.references {
+            t.push(vec![
+                r.scene.clone(),
+                format!("G{} rtol {:e}", r.quadrature, r.rtol),
+                r.counters.steps.to_string(),
+                r.counters.residual_evals.to_string(),
+                ms(r.wall_s),
+                r.check_rtol.map(|c| format!("rtol {c:e}")).unwrap_or_else(|| "-".into()),
+                r.check_counters.map(|c| c.steps.to_string()).unwrap_or_else(|| "-".into()),
+                sci(r.difference.map(|d| d.final_max)),
+                sci(r.difference.map(|d| d.series_max)),
+                sci(r.difference.map(|d| d.series_rms)),
+            ]);
+        }
+        t
+    }
+
+    fn family_table(rows: &[&Row]) -> Table {
+        let mut t = Table::new(&[
+            "variant", "rtol / h", "wall (ms)", "steps", "res evals", "DQ res evals", "Jac evals",
+            "err final (m)", "err series max (m)", "err series RMS (m)", "outcome",
+        ]);
+        for r in rows {
+            let c = &r.counters;
+            let setting = match (r.rtol, r.h) {
+                (Some(x), _) => format!("{x:.0e}"),
+                (None, Some(h)) => format!("h = {h:.0e} s"),
+                _ => "-".into(),
+            };
+            let outcome = match &r.outcome {
+                Outcome::Finished => "finished".to_string(),
+                o => o.to_string(),
+            };
+            t.push(vec![
+                r.variant(),
+                setting,
+                if r.wall_median_s.is_finite() { ms(r.wall_median_s) } else { "-".into() },
+                c.steps.to_string(),
+                c.residual_evals.to_string(),
+                c.jacobian_residual_evals.to_string(),
+                c.jacobian_evals.to_string(),
+                sci(r.errors.map(|e| e.final_max)),
+                sci(r.errors.map(|e| e.series_max)),
+                sci(r.errors.map(|e| e.series_rms)),
+                outcome,
+            ]);
+        }
+        t
+    }
+
+    /// For each scene and error level, the fastest run whose time-series error is below it.
+    pub fn fastest_table(&self) -> Table {
+        let mut t = Table::new(&["scene", "series error <= (m)", "fastest run", "wall (ms)", "fastest IDA handwritten analytic G4", "symplectic Euler 1 ms"]);
+        for s in &self.scenes {
+            for level in [1e-3, 1e-5, 1e-7, 1e-9] {
+                let ok = |r: &&Row| r.errors.is_some_and(|e| e.series_max <= level) && r.family != Family::Quadrature;
+                let rows: Vec<&Row> = self.rows.iter().filter(|r| r.scene == s.name).filter(ok).collect();
+                let best = rows.iter().min_by(|a, b| a.wall_median_s.total_cmp(&b.wall_median_s));
+                let hw = rows
+                    .iter()
+                    .filter(|r| r.scheme == "ida" && r.equations == Equations::Handwritten && r.jacobian == Some("analytic"))
+                    .min_by(|a, b| a.wall_median_s.total_cmp(&b.wall_median_s));
+                let se = self.rows.iter().find(|r| r.scene == s.name && r.scheme == "symplectic-euler" && r.h.is_some_and(|h| (h - 1e-3).abs() < 1e-12));
+                let se_text = match se {
+                    Some(r) => match r.errors {
+                        Some(e) => format!("error {:.2e} m in {} ms", e.series_max, ms(r.wall_median_s)),
+                        None => r.outcome.label().into(),
+                    },
+                    None => "-".into(),
+                };
+                t.push(vec![
+                    s.name.clone(),
+                    format!("{level:.0e}"),
+                    best.map(|r| format!("{} {}", r.variant(), r.rtol.map(|x| format!("rtol {x:.0e}")).or(r.h.map(|h| format!("h {h:.0e} s"))).unwrap_or_default())).unwrap_or_else(|| "none".into()),
+                    best.map(|r| ms(r.wall_median_s)).unwrap_or_else(|| "-".into()),
+                    hw.map(|r| format!("rtol {:.0e}: {} ms", r.rtol.unwrap_or(f64::NAN), ms(r.wall_median_s))).unwrap_or_else(|| "-".into()),
+                    se_text,
+                ]);
+            }
+        }
+        t
+    }
+
+    /// The Markdown report.
+    pub fn markdown(&self, command: &str) -> String {
+        let mut md = String::from("# Work-precision report\n\n");
+        md += &format!("Produced by `{command}`{}.\n\n", if self.quick { " (quick mode)" } else { "" });
+        md += &format!(
+            "Wall times are the median of {} run(s) on this machine (set-up and output sampling included); \
+             counters are deterministic. Errors are distances (m) between the run's centreline and the \
+             reference's, at {} points per segment plus the tip: largest at the final time, largest over all \
+             samples, and RMS over all samples and points. IDA runs use `atol = rtol` (rad/m and rad/(m s)).\n\n",
+            self.repeats, POINTS_PER_SEGMENT
+        );
+        for w in &self.warnings {
+            md += &format!("> Note: {w}\n\n");
+        }
+        md += "## Scenes\n\n";
+        for s in &self.scenes {
+            md += &format!("- **{}**: {} (t = 0 .. {} s, {} samples)\n", s.name, s.description, s.duration, s.samples + 1);
+        }
+        md += "\n## References\n\nHand-written equations, analytic Jacobian. The check run is tighter; \
+               their difference bounds the reference's own error.\n\n";
+        md += &self.reference_table().markdown();
+        md += "\n## Fastest run per error level\n\n";
+        md += &self.fastest_table().markdown();
+        for s in &self.scenes {
+            md += &format!("\n## Scene `{}`\n", s.name);
+            for (family, title) in [
+                (Family::Solver, "IDA: generated vs hand-written, analytic vs difference-quotient Jacobian (against the G4 reference)"),
+                (Family::Quadrature, "IDA: quadrature order (against the G8 reference)"),
+                (Family::FixedStep, "Fixed-step schemes (against the G4 reference)"),
+            ] {
+                let rows = self.rows_of(&s.name, family);
+                if !rows.is_empty() {
+                    md += &format!("\n### {title}\n\n");
+                    md += &Self::family_table(&rows).markdown();
+                }
+            }
+        }
+        md
+    }
+
+    /// One panel per scene: series error against median wall time.
+    pub fn panels(&self) -> Vec<Panel> {
+        let mut panels = Vec::new();
+        for s in &self.scenes {
+            let mut curves: Vec<Curve> = Vec::new();
+            for r in self.rows.iter().filter(|r| r.scene == s.name) {
+                if let Outcome::BlewUp { t, .. } = r.outcome {
+                    // Nothing to plot: say so in the legend.
+                    let h = r.h.map(|h| format!(" h {h:.0e} s")).unwrap_or_default();
+                    curves.push(Curve { label: format!("{}{h}: blew up at t = {t:.1e} s", r.variant()), points: Vec::new(), markers_only: true });
+                    continue;
+                }
+                let Some(e) = r.errors else { continue };
+                if !(r.wall_median_s > 0.0 && e.series_max > 0.0) {
+                    continue;
+                }
+                // Quadrature rows at G4 repeat the solver rows: plot only G != 4 there.
+                if r.family == Family::Quadrature && r.quadrature == 4 {
+                    continue;
+                }
+                let label = match (r.family, r.h) {
+                    (Family::Quadrature, _) => format!("{} (vs G8)", r.variant()),
+                    (_, Some(h)) => format!("{} h {h:.0e} s", r.variant()),
+                    _ => r.variant(),
+                };
+                let point = (r.wall_median_s, e.series_max);
+                match curves.iter_mut().find(|c| c.label == label) {
+                    Some(c) => c.points.push(point),
+                    None => curves.push(Curve { label, points: vec![point], markers_only: r.scheme != "ida" }),
+                }
+            }
+            panels.push(Panel { title: format!("{} (N = {}, {} s)", s.name, s.segments, s.duration), curves });
+        }
+        panels
+    }
+
+    /// Writes `work_precision.md`, `work_precision.csv`, `work_precision.png` and
+    /// `work_precision.svg` into `dir`; returns the files written. A plot that cannot be drawn
+    /// (e.g. no system font for the PNG) is a warning in the Markdown, not an error.
+    pub fn write(&self, dir: &Path, command: &str) -> Result<Vec<PathBuf>, ReportError> {
+        create_dir(dir)?;
+        let mut files = Vec::new();
+        let csv = dir.join("work_precision.csv");
+        write_file(&csv, &self.csv().csv())?;
+        files.push(csv);
+        let panels = self.panels();
+        let mut notes = Vec::new();
+        let svg = dir.join("work_precision.svg");
+        write_file(&svg, &plot::svg(&panels, "time-series error (m)", "wall time (s)"))?;
+        files.push(svg);
+        let png = dir.join("work_precision.png");
+        let image = match plot::png(&png, &panels, "time-series error (m)", "wall time (s)") {
+            Ok(()) => {
+                files.push(png);
+                "work_precision.png"
+            }
+            Err(e) => {
+                // Do not leave a half-drawn image behind.
+                let _ = std::fs::remove_file(&png);
+                notes.push(format!("the PNG plot could not be drawn ({e}); the SVG has the same content"));
+                "work_precision.svg"
+            }
+        };
+        let mut md = self.markdown(command);
+        md += &format!("\n## Plot\n\n![error against wall time]({image})\n\n(also `work_precision.svg`)\n");
+        for n in notes {
+            md += &format!("\n> Note: {n}\n");
+        }
+        let mdp = dir.join("work_precision.md");
+        write_file(&mdp, &md)?;
+        files.push(mdp);
+        Ok(files)
+    }
+}
