@@ -38,7 +38,10 @@ impl StrandRun {
         Self::from_state(dynamics, q0, &vec![0.0; dofs], tol)
     }
 
-    /// Starts at `t = 0` from `(q0, v0)`.
+    /// Starts at `t = 0` from `(q0, v0)`. Where the mass matrix is singular, the components
+    /// of `v0` fixed by the algebraic rows are replaced by their consistent values
+    /// ([`StrandProblem::consistent_start`]); a start without one is an
+    /// [`IdaError::InvalidInput`] that says why.
     pub fn from_state(
         dynamics: Box<dyn StrandDynamics>,
         q0: &[f64],
@@ -51,7 +54,7 @@ impl StrandRun {
         if y.iter().any(|x| !x.is_finite()) {
             return Err(IdaError::InvalidInput("initial state has a non-finite entry".into()));
         }
-        let yp = problem.consistent_yp(&y);
+        let (y, yp) = problem.consistent_start(&y).map_err(|e| IdaError::InvalidInput(e.to_string()))?;
         let opts = IdaOptions {
             rtol: tol.rtol,
             atol: Tolerance::Scalar(tol.atol),
@@ -62,9 +65,15 @@ impl StrandRun {
         Ok(StrandRun { ida: Ida::new(problem, 0.0, &y, &yp, &opts)?, dofs })
     }
 
-    /// Advances to `t` (s) and returns `(q, v)` there (IDA's interpolation).
+    /// Advances to `t` (s), which must lie after the current time, and returns `(q, v)` there
+    /// (IDA's interpolation).
     pub fn advance(&mut self, t: f64) -> Result<(&[f64], &[f64]), IdaError> {
         let dofs = self.dofs;
+        let now = self.ida.state().t;
+        // IDA would integrate backwards (unstable for a damped strand) or stop at once.
+        if !(t > now) {
+            return Err(IdaError::InvalidInput(format!("end time t = {t} s must be after the current time {now} s")));
+        }
         let state = self.ida.solve_to(t)?;
         Ok(state.y.split_at(dofs))
     }

@@ -181,3 +181,54 @@ fn rest_shape_without_gravity_is_an_equilibrium_helix() {
     let chord = |s: f64| (centreline(&model, &model.rest, s + 0.01).0 - centreline(&model, &model.rest, s).0).norm();
     assert!((chord(0.0) - chord(0.07)).abs() < 1e-15);
 }
+
+/// A straight strand without rotational inertia: twist moves no mass, so each twist row is
+/// algebraic, `gamma k0' = GJ (k0_rest - k0)` (the segments decouple: nothing else moves).
+/// `consistent_start` must replace the given twist rates by exactly that value and keep the
+/// bend rates; without friction the rows are constraints on `q` and the start is refused.
+#[test]
+fn consistent_start_settles_the_algebraic_twist_rates() {
+    use hairhandle::dynamics::{StartError, StrandProblem};
+    let n = 4;
+    let twist = 10.0;
+    let mut m = StrandModel::uniform(HairType::H1, 0.1, n);
+    m.rho_i = 0.0;
+    m.gamma = 1e-11;
+    for q in 0..n {
+        m.rest[2 * q] = twist;
+    }
+    let q0 = vec![0.0; 2 * n];
+    let v0: Vec<f64> = (0..2 * n).map(|i| if i % 2 == 0 { 0.0 } else { 0.3 }).collect();
+    let y0: Vec<f64> = q0.iter().chain(&v0).copied().collect();
+    let mut problem = StrandProblem::new(Box::new(Handwritten::new(m.clone())));
+    let (y, yp) = problem.consistent_start(&y0).unwrap();
+    let exact = m.gj * twist / m.gamma;
+    for i in 0..2 * n {
+        let v = y[2 * n + i];
+        if i % 2 == 0 {
+            // Linear equation solved by one Newton step: rounding only.
+            assert!((v - exact).abs() <= 1e-9 * exact, "twist rate {i}: {v} vs {exact}");
+        } else {
+            // Kept up to the rounding of the null basis (the update is of size `exact`).
+            assert!((v - 0.3).abs() <= 1e-14 * exact, "bend rate {i}: {v}, must stay 0.3");
+        }
+    }
+    // The residual vanishes at the consistent start (kinematic rows exactly, dynamic rows to
+    // rounding of the largest generalised force).
+    let mut res = vec![0.0; 4 * n];
+    problem.dynamics.residual(&y, &yp, &mut res);
+    let mut f = vec![0.0; 2 * n];
+    problem.dynamics.forces(&y[..2 * n], &y[2 * n..], &mut f);
+    let scale = f.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    assert!(res.iter().all(|r| r.abs() <= 1e-10 * scale), "{res:?}");
+
+    m.gamma = 0.0;
+    let mut problem = StrandProblem::new(Box::new(Handwritten::new(m.clone())));
+    let err = problem.consistent_start(&y0).unwrap_err();
+    assert!(matches!(err, StartError::Index2 { directions, .. } if directions == n), "{err}");
+    // With the twist at rest the constraint holds: accepted, rates untouched.
+    m.rest = vec![0.0; 2 * n];
+    let mut problem = StrandProblem::new(Box::new(Handwritten::new(m)));
+    let (y, _) = problem.consistent_start(&y0).unwrap();
+    assert_eq!(y, y0);
+}

@@ -9,7 +9,7 @@ mod problem;
 
 
 pub use handwritten::{energy, Energy, Handwritten};
-pub use problem::StrandProblem;
+pub use problem::{StartError, StrandProblem};
 
 
 use crate::model::StrandModel;

@@ -22,29 +22,129 @@ impl StrandProblem {
     ///
     /// Where `M` is singular (twist of a straight strand moves no mass) `v'` is the
     /// minimum-norm least-squares solution from the eigen-decomposition of the symmetric
-    /// `M`, discarding eigenvalues below `1e-12` of the largest. Its null-space rows are
-    /// the algebraic part of the DAE; they hold at `t = 0` when the strand starts at rest
-    /// with its twist at rest (every shipped scene), and IDA's first steps settle them
-    /// otherwise.
+    /// `M`, discarding eigenvalues below `NULL_THRESHOLD` of the largest. This leaves `v`
+    /// as given: use [`consistent_start`](Self::consistent_start) when `v` may violate the
+    /// algebraic rows.
     pub fn consistent_yp(&mut self, y: &[f64]) -> Vec<f64> {
         let dofs = y.len() / 2;
         let (q, v) = y.split_at(dofs);
-        let mut m = DMatrix::zeros(dofs, dofs);
-        self.dynamics.mass_matrix(q, &mut m);
+        let eig = self.mass_eigen(q);
+        let top = eig.eigenvalues.amax();
         let mut f = vec![0.0; dofs];
         self.dynamics.forces(q, v, &mut f);
-        let eig = m.symmetric_eigen();
-        let top = eig.eigenvalues.amax();
         let f = DVector::from_vec(f);
         let mut vp = DVector::zeros(dofs);
         for (i, &lambda) in eig.eigenvalues.iter().enumerate() {
-            if lambda > 1e-12 * top {
+            if lambda > NULL_THRESHOLD * top {
                 let u = eig.eigenvectors.column(i);
                 vp += u * (u.dot(&f) / lambda);
             }
         }
         v.iter().copied().chain(vp.iter().copied()).collect()
     }
+
+    /// A consistent start `(y, y')` from `y = (q, v)`.
+    ///
+    /// Along each null vector `n` of `M(q)` the equation `n^T (M v' - f(q, v)) = 0` does not
+    /// contain `v'`: it is algebraic, and fixes the component `n^T v` (through internal
+    /// friction, which is the only term there that depends on `v`). Those components of `v`
+    /// are solved for by Newton's method on the exact Jacobian (linear in practice: one
+    /// iteration), the others are kept; then `y'` is [`consistent_yp`](Self::consistent_yp).
+    ///
+    /// Fails with [`StartError::Index2`] when the algebraic rows do not depend on `v` (no
+    /// friction and no rotational inertia on a straight strand): they are then constraints on
+    /// `q` alone, and the initial curvatures must satisfy them.
+    pub fn consistent_start(&mut self, y: &[f64]) -> Result<(Vec<f64>, Vec<f64>), StartError> {
+        let dofs = y.len() / 2;
+        let eig = self.mass_eigen(&y[..dofs]);
+        let top = eig.eigenvalues.amax();
+        let null: Vec<usize> = (0..dofs).filter(|&i| eig.eigenvalues[i] <= NULL_THRESHOLD * top).collect();
+        let mut y = y.to_vec();
+        if !null.is_empty() {
+            let basis = DMatrix::from_fn(dofs, null.len(), |r, c| eig.eigenvectors[(r, null[c])]);
+            self.settle_algebraic(&mut y, &basis)?;
+        }
+        let yp = self.consistent_yp(&y);
+        Ok((y, yp))
+    }
+
+    /// Newton's method on `g(a) = N^T r(q, v + N a) = 0`, with `r` the dynamic rows of the
+    /// residual at `v' = 0` and `N` the null basis of `M`; updates `v` in `y`.
+    fn settle_algebraic(&mut self, y: &mut [f64], basis: &DMatrix<f64>) -> Result<(), StartError> {
+        let dofs = y.len() / 2;
+        let mut res = vec![0.0; 2 * dofs];
+        let mut force_scale = 0.0f64;
+        for _ in 0..SETTLE_ITERATIONS {
+            // q' = v makes the kinematic rows vanish; v' = 0 drops M v' from the others.
+            let yp: Vec<f64> = y[dofs..].iter().copied().chain(std::iter::repeat_n(0.0, dofs)).collect();
+            self.dynamics.residual(y, &yp, &mut res);
+            let r = DVector::from_column_slice(&res[dofs..]);
+            force_scale = force_scale.max(r.amax());
+            let g = basis.transpose() * &r;
+            // Converged to rounding of the generalised forces.
+            if g.amax() <= SETTLE_TOLERANCE * force_scale {
+                return Ok(());
+            }
+            self.dynamics.jacobian(0.0, y, &yp, &mut self.jac);
+            let j_vv = self.jac.view((dofs, dofs), (dofs, dofs));
+            let h = basis.transpose() * j_vv * basis;
+            let svd = h.clone().svd(true, true);
+            // `g` does not depend on `v` along some null direction: index 2.
+            if svd.singular_values.min() <= SINGULAR_DAMPING * j_vv.amax().max(f64::MIN_POSITIVE) {
+                return Err(StartError::Index2 { directions: basis.ncols(), violation: g.amax() });
+            }
+            let step = svd.solve(&(-g), 0.0).map_err(|_| StartError::Index2 { directions: basis.ncols(), violation: f64::NAN })?;
+            let dv = basis * step;
+            for (vi, d) in y[dofs..].iter_mut().zip(dv.iter()) {
+                *vi += d;
+            }
+        }
+        Err(StartError::NoConvergence { iterations: SETTLE_ITERATIONS })
+    }
+
+    fn mass_eigen(&mut self, q: &[f64]) -> nalgebra::SymmetricEigen<f64, nalgebra::Dyn> {
+        let dofs = q.len();
+        let mut m = DMatrix::zeros(dofs, dofs);
+        self.dynamics.mass_matrix(q, &mut m);
+        m.symmetric_eigen()
+    }
+}
+
+/// Eigenvalues of `M` below this fraction of the largest count as zero: twist of a straight
+/// strand without rotational inertia is exactly zero; with bend 1e-10 rad/m it is ~1e-20.
+const NULL_THRESHOLD: f64 = 1e-12;
+/// Newton iterations for the algebraic rows (they are linear in `v`: one suffices).
+const SETTLE_ITERATIONS: usize = 20;
+/// Convergence of the algebraic rows, relative to the largest generalised force seen.
+const SETTLE_TOLERANCE: f64 = 1e-12;
+/// The algebraic rows count as independent of `v` when their Jacobian's smallest singular
+/// value is below this fraction of the largest damping entry.
+const SINGULAR_DAMPING: f64 = 1e-10;
+
+/// Why no consistent initial state exists for a strand.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum StartError {
+    /// The mass matrix is singular and the algebraic rows do not depend on `v`.
+    #[error(
+        "no consistent initial state: the mass matrix is singular in {directions} direction(s) \
+         (coordinates that move no mass, e.g. the twist of a straight strand) and neither internal \
+         friction (gamma) nor rotational inertia (rho_i) acts on them, so their equations are \
+         constraints on the curvatures alone (an index-2 DAE), which the initial curvatures violate \
+         by {violation:.3e} (generalised force); start with those coordinates at rest, or set \
+         gamma > 0 or rho_i > 0"
+    )]
+    Index2 {
+        /// Dimension of the null space of `M`.
+        directions: usize,
+        /// Largest violated generalised force.
+        violation: f64,
+    },
+    /// Newton's method on the algebraic rows did not converge.
+    #[error("no consistent initial state: the algebraic rows did not converge in {iterations} Newton iterations")]
+    NoConvergence {
+        /// Iterations taken.
+        iterations: usize,
+    },
 }
 
 impl DaeProblem for StrandProblem {
