@@ -1,4 +1,5 @@
-//! Generated vs hand-written strand dynamics: residual and Jacobian per segment count.
+//! Generated vs hand-written strand dynamics per segment count: residual, Jacobian, `J(s)` at
+//! the contact point, and one full IDA step.
 //!
 //! `cargo bench --bench generated_vs_handwritten` (add `-- residual/10` to filter). The model
 //! is a full-feature GA1 strand (gravity, drag, rest curvature, rotational inertia, internal
@@ -6,8 +7,9 @@
 //! is the full-feature one for that N, the reduced rows use `n10-g4-uniform-gravity+damping`
 //! on a model without the other terms.
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use hairhandle::dynamics::{Handwritten, PointForce, StrandDynamics};
+use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion};
+use hairhandle::dynamics::{Handwritten, PointForce, StrandDynamics, StrandProblem};
+use hairhandle::ida::{Ida, IdaOptions, Tolerance};
 use hairhandle::model::{HairType, StrandModel};
 use hairhandle::solver::{find_generated, required_terms};
 use nalgebra::{DMatrix, Vector3};
@@ -39,8 +41,8 @@ fn solvers(n: usize, full: bool) -> Option<(Box<dyn StrandDynamics>, Box<dyn Str
     let mut hw: Box<dyn StrandDynamics> = Box::new(Handwritten::new(m.clone()));
     if full {
         let c = Some(PointForce { s: 0.6 * m.length(), force: Vector3::new(1e-4, -2e-4, 5e-5) });
-        gen.set_contact(c);
-        hw.set_contact(c);
+        gen.set_contact(c).expect("full solver has the contact term");
+        hw.set_contact(c).expect("hand-written takes any contact");
     }
     Some((gen, hw))
 }
@@ -77,7 +79,77 @@ fn bench(c: &mut Criterion) {
             });
         }
         group.finish();
+        let mut group = c.benchmark_group("contact_point_jacobian");
+        let s = 0.6 * gen.model().length();
+        let mut pj = DMatrix::zeros(3, 2 * n);
+        group.bench_function(BenchmarkId::new("generated", label), |b| {
+            b.iter(|| gen.point_jacobian(black_box(&y[..2 * n]), black_box(s), &mut pj))
+        });
+        group.bench_function(BenchmarkId::new("handwritten", label), |b| {
+            b.iter(|| hw.point_jacobian(black_box(&y[..2 * n]), black_box(s), &mut pj))
+        });
+        group.finish();
+        if *n <= 20 || std::env::var_os("HAIRHANDLE_BENCH_SLOW").is_some() {
+            ida_steps(c, label, *n, *full);
+        }
     }
+}
+
+/// Internal IDA steps per measured batch.
+const STEPS: usize = 20;
+/// Steps taken before measuring, so that the batch sees IDA's steady order and step size.
+const WARM_STEPS: usize = 50;
+
+/// An integrator for the released strand of [`solvers`], advanced by `WARM_STEPS` steps.
+fn warm_ida(dynamics: Box<dyn StrandDynamics>, n: usize) -> Ida<StrandProblem> {
+    let mut problem = StrandProblem::new(dynamics);
+    let (y, _) = state(n);
+    let q0: Vec<f64> = y[..2 * n].iter().chain(std::iter::repeat_n(&0.0, 2 * n)).copied().collect();
+    let (y0, yp0) = problem.consistent_start(&q0).expect("consistent start");
+    let opts = IdaOptions { rtol: 1e-6, atol: Tolerance::Scalar(1e-8), use_analytic_jacobian: true, ..IdaOptions::default() };
+    let mut ida = Ida::new(problem, 0.0, &y0, &yp0, &opts).expect("IDA set-up");
+    for _ in 0..WARM_STEPS {
+        ida.step(10.0).expect("warm-up step");
+    }
+    ida
+}
+
+/// One full IDA step (BDF predictor, Newton iterations with residuals, Jacobian and LU when
+/// IDA asks for them), averaged over `STEPS` steps; the criterion time is per batch.
+fn ida_steps(c: &mut Criterion, label: &str, n: usize, full: bool) {
+    let mut group = c.benchmark_group(format!("ida_{STEPS}_steps"));
+    for which in ["generated", "handwritten"] {
+        let make = || {
+            let (gen, hw) = solvers(n, full).expect("solver");
+            warm_ida(if which == "generated" { gen } else { hw }, n)
+        };
+        // The same work for both: counters of one batch, for the README.
+        let mut probe = make();
+        let before = probe.stats();
+        for _ in 0..STEPS {
+            probe.step(10.0).expect("step");
+        }
+        let after = probe.stats();
+        eprintln!(
+            "ida {which} N={label}: per {STEPS} steps {} residuals, {} Jacobians, h = {:.2e} s",
+            after.residual_evals - before.residual_evals,
+            after.jacobian_evals - before.jacobian_evals,
+            after.last_step
+        );
+        group.bench_function(BenchmarkId::new(which, label), |b| {
+            b.iter_batched(
+                make,
+                |mut ida| {
+                    for _ in 0..STEPS {
+                        ida.step(10.0).expect("step");
+                    }
+                    ida
+                },
+                BatchSize::LargeInput,
+            )
+        });
+    }
+    group.finish();
 }
 
 criterion_group! {

@@ -2,7 +2,6 @@
 
 use crate::dynamics::{energy, Energy, StrandDynamics, StrandProblem};
 use crate::ida::{Ida, IdaError, IdaOptions, IdaStats, Tolerance};
-use crate::model::kinematics::polyline;
 use nalgebra::Vector3;
 
 /// Integrator settings for a strand.
@@ -99,8 +98,10 @@ impl StrandRun {
         energy(self.ida.problem().dynamics.model(), q, v)
     }
 
-    /// Centreline at `per_segment` points per segment plus the tip (m).
-    pub fn centreline(&self, per_segment: usize) -> Vec<Vector3<f64>> {
-        polyline(self.ida.problem().dynamics.model(), self.state().0, per_segment)
+    /// Centreline at `per_segment` points per segment plus the tip (m), from the solver's
+    /// own kinematics.
+    pub fn centreline(&mut self, per_segment: usize) -> Vec<Vector3<f64>> {
+        let q = self.state().0.to_vec();
+        self.ida.problem_mut().dynamics.centreline(&q, per_segment)
     }
 }

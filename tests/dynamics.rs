@@ -107,7 +107,7 @@ fn forces_match_the_textbook_sums() {
     let (q, v) = state(n, 45.0);
     let contact = PointForce { s: 0.07, force: Vector3::new(0.01, -0.02, 0.005) };
     let mut solver = Handwritten::new(model.clone());
-    solver.set_contact(Some(contact));
+    solver.set_contact(Some(contact)).unwrap();
     let mut f = vec![0.0; 2 * n];
     solver.forces(&q, &v, &mut f);
     // f = sum w J^T (rhoA g - nu J v - rhoA (dJ/dt) v) + J(s_c)^T F - K (q - q0) - D v
@@ -144,7 +144,7 @@ fn jacobian_matches_central_differences_of_the_residual() {
     let y: Vec<f64> = q.iter().chain(&v).copied().collect();
     let yp: Vec<f64> = v.iter().chain(&q).map(|x| 0.3 * x).collect();
     let mut solver = Handwritten::new(model);
-    solver.set_contact(Some(PointForce { s: 0.05, force: Vector3::new(0.0, 0.01, 0.0) }));
+    solver.set_contact(Some(PointForce { s: 0.05, force: Vector3::new(0.0, 0.01, 0.0) })).unwrap();
     let cj = 250.0;
     let mut jac = DMatrix::zeros(4 * n, 4 * n);
     solver.jacobian(cj, &y, &yp, &mut jac);

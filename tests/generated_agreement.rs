@@ -110,9 +110,10 @@ fn contact_for(model: &StrandModel, rng: &mut Rng) -> PointForce {
     PointForce { s: model.length() * (0.1 + 0.85 * rng.next()), force: Vector3::new(rng.sym(1e-3), rng.sym(1e-3), rng.sym(1e-3)) }
 }
 
-/// Largest relative differences seen (residual, Jacobian, mass matrix, forces), for the log.
-fn compare(entry: &Entry, unit: bool, seed: u64) -> [f64; 4] {
-    let mut worst = [0.0f64; 4];
+/// Largest relative differences seen (residual, Jacobian, mass matrix, forces, centreline and
+/// J(s) at a contact point), for the log.
+fn compare(entry: &Entry, unit: bool, seed: u64) -> [f64; 5] {
+    let mut worst = [0.0f64; 5];
     let spec = entry.spec;
     let mut rng = Rng(seed);
     let model = model_for(spec.segments, spec.lengths, spec.terms, unit, &mut rng);
@@ -123,8 +124,8 @@ fn compare(entry: &Entry, unit: bool, seed: u64) -> [f64; 4] {
         for trial in 0..2 {
             let (y, yp) = state(&model, kind, &mut rng);
             let contact = (spec.terms.contact && trial == 1).then(|| contact_for(&model, &mut rng));
-            gen.set_contact(contact);
-            hw.set_contact(contact);
+            gen.set_contact(contact).unwrap();
+            hw.set_contact(contact).unwrap();
             let what = format!("{} unit={unit} kind={kind} trial={trial}", spec.name());
             let (mut r1, mut r2) = (vec![0.0; 2 * d], vec![0.0; 2 * d]);
             gen.residual(&y, &yp, &mut r1);
@@ -155,6 +156,23 @@ fn compare(entry: &Entry, unit: bool, seed: u64) -> [f64; 4] {
             let e = rel(&f1, &f2);
             worst[3] = worst[3].max(e);
             assert!(e < TOL, "{what}: forces differ by {e:e}");
+            // Placement: the centreline and J(s) at a contact point, including both ends,
+            // a segment boundary and a random point (positions relative to the strand's extent
+            // from the root, which the root offset would otherwise hide).
+            let q = &y[..d];
+            let (p1, p2) = (gen.centreline(q, 3), hw.centreline(q, 3));
+            assert_eq!(p1.len(), 3 * spec.segments + 1);
+            let flat = |p: &[Vector3<f64>]| p.iter().flat_map(|x| (x - model.root).iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>();
+            let mut e = rel(&flat(&p1), &flat(&p2));
+            for s in [0.0, model.lengths[0], model.length() * rng.next(), model.length()] {
+                let (mut ja, mut jb) = (DMatrix::zeros(3, d), DMatrix::zeros(3, d));
+                let ra = gen.point_jacobian(q, s, &mut ja);
+                let rb = hw.point_jacobian(q, s, &mut jb);
+                e = e.max(rel((ra - model.root).as_slice(), (rb - model.root).as_slice()));
+                e = e.max(rel(ja.as_slice(), jb.as_slice()));
+            }
+            worst[4] = worst[4].max(e);
+            assert!(e < TOL, "{what}: centreline or J(s) differs by {e:e}");
         }
     }
     worst
@@ -168,7 +186,7 @@ fn central_differences(entry: &Entry, seed: u64) {
     let model = model_for(spec.segments, spec.lengths, spec.terms, true, &mut rng);
     let mut gen = (entry.make)(model.clone());
     if spec.terms.contact {
-        gen.set_contact(Some(contact_for(&model, &mut rng)));
+        gen.set_contact(Some(contact_for(&model, &mut rng))).unwrap();
     }
     let d = model.dofs();
     let (y, yp) = state(&model, 0, &mut rng);
@@ -213,6 +231,14 @@ fn every_generated_solver_matches_handwritten() {
         let a = compare(entry, true, 17 + i as u64);
         let b = compare(entry, false, 1017 + i as u64);
         let w: Vec<String> = a.iter().zip(b).map(|(x, y)| format!("{:.1e}", x.max(y))).collect();
-        eprintln!("{:<34} worst relative difference: residual {}, jacobian {}, mass {}, forces {}", entry.spec.name(), w[0], w[1], w[2], w[3]);
+        eprintln!(
+            "{:<34} worst relative difference: residual {}, jacobian {}, mass {}, forces {}, placement {}",
+            entry.spec.name(),
+            w[0],
+            w[1],
+            w[2],
+            w[3],
+            w[4]
+        );
     }
 }

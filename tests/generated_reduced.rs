@@ -77,9 +77,18 @@ fn selection_picks_the_cheapest_cover() {
 }
 
 #[test]
-#[should_panic(expected = "without the contact term")]
 fn reduced_solver_refuses_a_contact() {
     let model = hanging(10);
     let mut s = solver_for_needs(&model, SolverKind::Generated, false).unwrap();
-    s.set_contact(Some(hairhandle::dynamics::PointForce { s: 0.05, force: nalgebra::Vector3::new(0.0, 0.0, 1e-3) }));
+    let err = s
+        .set_contact(Some(hairhandle::dynamics::PointForce { s: 0.05, force: nalgebra::Vector3::new(0.0, 0.0, 1e-3) }))
+        .unwrap_err();
+    assert!(err.to_string().contains("without the contact term"), "{err}");
+    assert!(err.solver.contains("n10-g4-uniform-gravity+damping"), "{}", err.solver);
+    // Clearing is always fine, and the solver still works.
+    s.set_contact(None).unwrap();
+    // A haptic strand refuses such a solver at construction, not at the first touch.
+    let d = model.dofs();
+    let e = hairhandle::interaction::CoupledStrand::new(s, 0.0, &vec![0.0; d], &vec![0.0; d], 1e-6, 1e-8).err().expect("refused");
+    assert!(e.to_string().contains("without the contact term"), "{e}");
 }

@@ -5,7 +5,7 @@
 //! strokes are the same whatever the thread timing; the threaded tests correlate ticks with
 //! wall time through the reads' time stamps and use margins of tens of milliseconds.
 
-use hairhandle::dynamics::{PointForce, StrandDynamics};
+use hairhandle::dynamics::{ContactUnsupported, PointForce, StrandDynamics};
 use hairhandle::haptics::{Command, CommandLog, DeviceInfo, RecordingDevice};
 use hairhandle::interaction::{
     comb_session, make_dynamics, triple_buffer, CombSession, ContactCommand, ControlState,
@@ -94,9 +94,9 @@ impl StrandDynamics for Faulty {
     fn model(&self) -> &StrandModel {
         self.inner.model()
     }
-    fn set_contact(&mut self, contact: Option<PointForce>) {
+    fn set_contact(&mut self, contact: Option<PointForce>) -> Result<(), ContactUnsupported> {
         self.contact = contact.is_some();
-        self.inner.set_contact(contact);
+        self.inner.set_contact(contact)
     }
     fn residual(&mut self, y: &[f64], yp: &[f64], res: &mut [f64]) {
         self.inner.residual(y, yp, res);

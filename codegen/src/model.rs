@@ -580,6 +580,43 @@ pub fn contact_dk() -> KernelDef {
     }
 }
 
+/// Inputs of the placement kernel: `k0 k1 u`, the `f` family at `u`.
+struct PlaceVars {
+    coords: Coords,
+    u: Var,
+    pt: Point,
+}
+
+/// The placement kernel: where a point of the segment is, and how it moves with the
+/// segment's coordinates. Outputs, all in the start frame: `P(u)` (3), `E(u)` row by row (9),
+/// `dP/dk0`, `dP/dk1` (3 each) and the angular generators `g_0`, `g_1` (3 each,
+/// `dE/dk_j E^T = [g_j]x`). The driver chains it into the centreline `r(s)` and the contact
+/// Jacobian `J(s) = dr/dq`.
+pub fn place() -> KernelDef {
+    let u = var("hh_up");
+    let pv = PlaceVars { coords: Coords::new(), pt: Point::new(u.ex.clone(), "hh_fp"), u };
+    let c = &pv.coords;
+    let p = offset(c, &pv.pt);
+    let mut outputs: Vec<Ex> = p.0.to_vec();
+    for row in frame(c, &pv.pt).0 {
+        outputs.extend(row);
+    }
+    for j in 0..2 {
+        outputs.extend(v3_dk(&p, c, j, &[&pv.pt]).0);
+    }
+    for g in generators(c, &pv.pt) {
+        outputs.extend(g.0);
+    }
+    let mut vars = vec![c.k[0].clone(), c.k[1].clone(), pv.u.clone()];
+    vars.extend(pv.pt.f.iter().cloned());
+    KernelDef {
+        name: "place",
+        doc: "Placement kernel: offset P(u), frame E(u), dP/dk_j and generators g_j of a point of a segment (start frame).".into(),
+        outputs,
+        groups: vec![Group { name: "x", vars }],
+    }
+}
+
 /// A deferred kernel derivation.
 pub type Builder = Box<dyn Fn() -> KernelDef>;
 
@@ -594,6 +631,7 @@ pub fn builders(feat: &Features) -> Vec<Builder> {
         Box::new(move || fwd_jvp(&f)),
         Box::new(bwd),
         Box::new(bwd_dk),
+        Box::new(place),
     ];
     if feat.contact {
         k.push(Box::new(contact));

@@ -13,7 +13,7 @@
 //! (`StrandModel::quadrature`); the discrete model *is* that quadrature, so the residual is
 //! exact for it, and its distance to the continuum is measured in the validation tests.
 
-use super::{PointForce, StrandDynamics};
+use super::{ContactUnsupported, PointForce, StrandDynamics};
 use crate::model::kinematics::{generator, segment_map, Placement};
 use crate::model::quadrature::gauss_legendre;
 use crate::model::scalar::{Dual, Jet2, Real, V3};
@@ -59,8 +59,9 @@ impl StrandDynamics for Handwritten {
         &self.model
     }
 
-    fn set_contact(&mut self, contact: Option<PointForce>) {
+    fn set_contact(&mut self, contact: Option<PointForce>) -> Result<(), ContactUnsupported> {
         self.contact = contact;
+        Ok(())
     }
 
     fn residual(&mut self, y: &[f64], yp: &[f64], res: &mut [f64]) {

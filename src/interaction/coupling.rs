@@ -17,10 +17,10 @@
 //! In effect the tooth carries the strand across and slides along it, which is what a comb does;
 //! what the user feels is the law on the tool velocity (see [`crate::interaction::haptic`]).
 
-use crate::dynamics::{PointForce, StrandDynamics, StrandProblem};
+use crate::dynamics::{ContactUnsupported, PointForce, StrandDynamics, StrandProblem};
 use crate::haptics::HapticCoefficients;
 use crate::ida::{CallbackError, DaeProblem, Ida, IdaError, IdaOptions, IdaStats, Tolerance};
-use crate::model::kinematics::{placement_at, point_jacobian, segment_map, Placement};
+use crate::model::kinematics::{placement_at, segment_map, Placement};
 use crate::model::scalar::Dual;
 use crate::model::StrandModel;
 use crate::solver::SolverError;
@@ -107,15 +107,20 @@ struct CoupledProblem {
     dynamics: Box<dyn StrandDynamics>,
     tool: Option<ToolSegment>,
     jac: DMatrix<f64>,
+    /// `J(s)` at the contact (3 x 2N scratch).
+    point_jac: DMatrix<f64>,
     /// Last contact force evaluated (N, on the fibre), for display.
     force: Vector3<f64>,
 }
 
 impl CoupledProblem {
-    fn set_contact(&mut self, t: f64, y: &[f64]) -> Option<(f64, Matrix3<f64>)> {
+    /// Sets the tool's force for time `t` and state `y`; returns the contact's arclength and
+    /// damping matrix. Fails (stopping IDA) if the solver has no contact term, which
+    /// [`CoupledStrand::new`] has already ruled out.
+    fn set_contact(&mut self, t: f64, y: &[f64]) -> Result<Option<(f64, Matrix3<f64>)>, CallbackError> {
         let Some(tool) = self.tool else {
-            self.dynamics.set_contact(None);
-            return None;
+            self.dynamics.set_contact(None).map_err(|_| CallbackError::Unrecoverable)?;
+            return Ok(None);
         };
         let n = y.len() / 2;
         let (s, v_tool, gain) = tool.at(t);
@@ -123,8 +128,8 @@ impl CoupledProblem {
         let b = damping_matrix(&tool.coefficients, &tangent) * gain;
         let force = b * (v_tool - v_c);
         self.force = force;
-        self.dynamics.set_contact(Some(PointForce { s, force }));
-        Some((s, b))
+        self.dynamics.set_contact(Some(PointForce { s, force })).map_err(|_| CallbackError::Unrecoverable)?;
+        Ok(Some((s, b)))
     }
 }
 
@@ -140,7 +145,7 @@ impl DaeProblem for CoupledProblem {
         yp: &[f64],
         res: &mut [f64],
     ) -> Result<(), CallbackError> {
-        self.set_contact(t, y);
+        self.set_contact(t, y)?;
         self.dynamics.residual(y, yp, res);
         Ok(())
     }
@@ -157,15 +162,17 @@ impl DaeProblem for CoupledProblem {
         yp: &[f64],
         mut jac: DMatrixViewMut<'_, f64>,
     ) -> Result<(), CallbackError> {
-        let coupling = self.set_contact(t, y);
+        let coupling = self.set_contact(t, y)?;
         self.dynamics.jacobian(cj, y, yp, &mut self.jac);
         if let Some((s, b)) = coupling {
             // The residual holds -J^T F with F = B (v_tool - J v): d/dv adds J^T B J. Its
             // dependence on q through J and n is left out; IDA's Newton iteration only needs an
             // approximate matrix, and B dominates this block.
             let n = y.len() / 2;
-            let j = point_jacobian(self.dynamics.model(), &y[..n], s);
-            let jbj = j.transpose() * b * &j;
+            // The solver's own J(s) (generated: O(N) kernels; hand-written: duals).
+            self.dynamics.point_jacobian(&y[..n], s, &mut self.point_jac);
+            let j = &self.point_jac;
+            let jbj = j.transpose() * b * j;
             let mut block = self.jac.view_mut((n, n), (n, n));
             block += jbj;
         }
@@ -231,6 +238,9 @@ pub enum StrandError {
     /// IDA refused the initial state or options.
     #[error(transparent)]
     Ida(#[from] IdaError),
+    /// The solver cannot take the tool's force.
+    #[error(transparent)]
+    Contact(#[from] ContactUnsupported),
 }
 
 impl CoupledStrand {
@@ -258,14 +268,19 @@ impl CoupledStrand {
                 IdaError::InvalidInput("initial state has a non-finite entry".into()).into(),
             );
         }
+        let mut dynamics = dynamics;
+        // The tool touches the strand later: refuse a solver without the contact term now.
+        dynamics.set_contact(Some(PointForce { s: 0.0, force: Vector3::zeros() }))?;
+        dynamics.set_contact(None)?;
         let mut start = StrandProblem::new(dynamics);
-        let yp = start.consistent_yp(&y);
+        let (y, yp) = start.consistent_start(&y).map_err(|e| IdaError::InvalidInput(e.to_string()))?;
         let dynamics = start.dynamics;
         let name = dynamics.name();
         let problem = CoupledProblem {
             dynamics,
             tool: None,
             jac: DMatrix::zeros(2 * dofs, 2 * dofs),
+            point_jac: DMatrix::zeros(3, dofs),
             force: Vector3::zeros(),
         };
         let opts = IdaOptions {

@@ -20,7 +20,7 @@
 //! ([`StrandProblem::consistent_start`]), and IDA gets the same options apart from the budget.
 
 use super::{dynamics_for, Equations, SolverChoiceError};
-use crate::dynamics::{energy, Energy, PointForce, StrandDynamics, StrandProblem};
+use crate::dynamics::{energy, ContactUnsupported, Energy, PointForce, StrandDynamics, StrandProblem};
 use crate::ida::{CallbackError, DaeProblem, Ida, IdaError, IdaOptions, IdaStats, Tolerance};
 use crate::model::kinematics::polyline;
 use crate::model::StrandModel;
@@ -392,14 +392,17 @@ struct ScriptedProblem {
 }
 
 impl ScriptedProblem {
-    fn apply(&mut self, t: f64) {
+    /// Sets the scripted contact for time `t` (the solver was chosen with the contact term
+    /// whenever a script is present, so a refusal is a bug: it stops IDA cleanly).
+    fn apply(&mut self, t: f64) -> Result<(), ContactUnsupported> {
         if let Some(script) = self.script {
             let contact = match script {
                 ContactScript::Stroke { .. } => script.at(t),
                 ContactScript::Step { .. } => self.switched.then(|| script.switched_on()).flatten(),
             };
-            self.inner.dynamics.set_contact(contact);
+            self.inner.dynamics.set_contact(contact)?;
         }
+        Ok(())
     }
 }
 
@@ -409,7 +412,7 @@ impl DaeProblem for ScriptedProblem {
     }
 
     fn residual(&mut self, t: f64, y: &[f64], yp: &[f64], res: &mut [f64]) -> Result<(), CallbackError> {
-        self.apply(t);
+        self.apply(t).map_err(|_| CallbackError::Unrecoverable)?;
         self.inner.residual(t, y, yp, res)
     }
 
@@ -425,7 +428,7 @@ impl DaeProblem for ScriptedProblem {
         yp: &[f64],
         jac: DMatrixViewMut<'_, f64>,
     ) -> Result<(), CallbackError> {
-        self.apply(t);
+        self.apply(t).map_err(|_| CallbackError::Unrecoverable)?;
         self.inner.jacobian(t, cj, y, yp, jac)
     }
 }
@@ -498,10 +501,13 @@ fn run_ida(spec: &RunSpec, dynamics: Box<dyn StrandDynamics>, rtol: f64, atol: f
     if switch.is_some_and(|t| t <= 0.0) {
         problem.switched = true;
     }
-    problem.apply(0.0);
     let y0: Vec<f64> = spec.q0.iter().chain(&spec.v0).copied().collect();
     let mut rec = Recorder { model: &spec.model, per_segment: spec.per_segment, out: Trajectory::empty(Outcome::Finished) };
     rec.out.solver = solver;
+    if let Err(e) = problem.apply(0.0) {
+        rec.out.outcome = Outcome::Rejected { kind: "ContactUnsupported".into(), message: e.to_string() };
+        return rec.out;
+    }
     if y0.iter().any(|x| !x.is_finite()) {
         rec.out.outcome = Outcome::Rejected { kind: "InvalidInput".into(), message: "initial state has a non-finite entry".into() };
         return rec.out;
@@ -593,7 +599,10 @@ fn run_ida(spec: &RunSpec, dynamics: Box<dyn StrandDynamics>, rtol: f64, atol: f
             counters.add(&ida.stats());
             let problem = ida.problem_mut();
             problem.switched = true;
-            problem.apply(ts);
+            if let Err(e) = problem.apply(ts) {
+                outcome = Outcome::Failed { t: ts, kind: "ContactUnsupported".into(), message: e.to_string() };
+                break 'run;
+            }
             let (y, yp) = match problem.inner.consistent_start(&y) {
                 Ok(start) => start,
                 Err(e) => {
@@ -639,17 +648,19 @@ fn run_fixed(spec: &RunSpec, mut dynamics: Box<dyn StrandDynamics>, h: f64, impl
     let per_sample = (interval / h).round().max(1.0) as usize;
     let h = interval / per_sample as f64;
     rec.out.fixed_step = Some(h);
-    let set_contact = |d: &mut dyn StrandDynamics, t: f64| {
-        if let Some(c) = spec.contact {
-            d.set_contact(c.at(t));
-        }
+    let set_contact = |d: &mut dyn StrandDynamics, t: f64| match spec.contact {
+        Some(c) => d.set_contact(c.at(t)),
+        None => Ok(()),
     };
     let mut y: Vec<f64> = spec.q0.iter().chain(&spec.v0).copied().collect();
     if y.iter().any(|x| !x.is_finite()) {
         rec.out.outcome = Outcome::Rejected { kind: "InvalidInput".into(), message: "initial state has a non-finite entry".into() };
         return rec.out;
     }
-    set_contact(dynamics.as_mut(), 0.0);
+    if let Err(e) = set_contact(dynamics.as_mut(), 0.0) {
+        rec.out.outcome = Outcome::Rejected { kind: "ContactUnsupported".into(), message: e.to_string() };
+        return rec.out;
+    }
     let mut problem = StrandProblem::new(dynamics);
     let mut yp = problem.consistent_yp(&y);
     let mut dynamics = problem.dynamics;
@@ -672,7 +683,10 @@ fn run_fixed(spec: &RunSpec, mut dynamics: Box<dyn StrandDynamics>, h: f64, impl
                 break 'samples;
             }
             if implicit {
-                set_contact(dynamics.as_mut(), t + h);
+                if let Err(e) = set_contact(dynamics.as_mut(), t + h) {
+                    outcome = Outcome::Failed { t, kind: "ContactUnsupported".into(), message: e.to_string() };
+                    break 'samples;
+                }
                 let trial: Vec<f64> = y.iter().zip(&yp).map(|(a, b)| a + h * b).collect();
                 dynamics.residual(&trial, &yp, &mut res);
                 dynamics.jacobian(1.0 / h, &trial, &yp, &mut jac);
@@ -691,7 +705,10 @@ fn run_fixed(spec: &RunSpec, mut dynamics: Box<dyn StrandDynamics>, h: f64, impl
                     *x += h * p;
                 }
             } else {
-                set_contact(dynamics.as_mut(), t);
+                if let Err(e) = set_contact(dynamics.as_mut(), t) {
+                    outcome = Outcome::Failed { t, kind: "ContactUnsupported".into(), message: e.to_string() };
+                    break 'samples;
+                }
                 let (q, v) = y.split_at(dofs);
                 dynamics.mass_matrix(q, &mut m);
                 dynamics.forces(q, v, &mut f);

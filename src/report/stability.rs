@@ -579,7 +579,9 @@ pub fn cases() -> Vec<Case> {
             build: |_| {
                 request(|| {
                     let mut run = fresh_run(tol())?;
-                    run.dynamics().set_contact(Some(PointForce { s: 0.05, force: Vector3::new(f64::NAN, 0.0, 0.0) }));
+                    run.dynamics()
+                        .set_contact(Some(PointForce { s: 0.05, force: Vector3::new(f64::NAN, 0.0, 0.0) }))
+                        .map_err(|e| ("ContactUnsupported".to_string(), e.to_string()))?;
                     let (q, _) = run.advance(0.01).map_err(|e| ida_kind(&e))?;
                     if q.iter().any(|x| !x.is_finite()) {
                         Err(("NonFinite".into(), "advance returned NaN without an error".into()))
