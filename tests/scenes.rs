@@ -74,3 +74,16 @@ fn presets_produce_the_documented_rest_shapes() {
     let wavy = Scene::parse(&format!("{GOOD}rest = \"wavy\"\n"), "w").unwrap();
     assert_eq!(&wavy.strands[0].0.rest[..4], &[0.0, 40.0, 0.0, -40.0]);
 }
+
+#[test]
+fn given_segment_lengths_are_checked_and_used() {
+    let ok = Scene::parse(&format!("{GOOD}lengths = [0.04, 0.03, 0.02, 0.01]\n"), "l").unwrap();
+    assert_eq!(ok.strands[0].0.lengths, vec![0.04, 0.03, 0.02, 0.01]);
+    // The line of the `lengths` entry is line 10 (after GOOD's nine).
+    let e = error(&format!("{GOOD}lengths = [0.05, 0.05]\n"));
+    assert!(e.contains("line 10") && e.contains("strand[0].lengths") && e.contains("2 entries"), "{e}");
+    let e = error(&format!("{GOOD}lengths = [0.04, 0.03, 0.02, 0.02]\n"));
+    assert!(e.contains("sum to") && e.contains("length = 0.1"), "{e}");
+    let e = error(&format!("{GOOD}lengths = [0.04, 0.07, -0.02, 0.01]\n"));
+    assert!(e.contains("strand[0].lengths[2]") && e.contains("positive"), "{e}");
+}

@@ -5,7 +5,7 @@
 //! - the list in `generated/solvers.toml` (`solvers = ["n10-g4-uniform-full", ...]`),
 //! - what `scenes/*.toml` require: for every `[[strand]]` (or `[strand]`) table with
 //!   `segments = N`, the full-feature solver for N (with `quadrature = G` if given, and `given`
-//!   lengths if the table has `lengths = [...]`), plus a solver named by `solver = "..."`,
+//!   lengths if the table has `lengths = [...]`),
 //! - every solver file already in `generated/` (so that a freshly generated N = 24 is built).
 //!
 //! A needed solver is *fresh* when `generated/<module>.rs` and the kernel file it uses
@@ -212,7 +212,6 @@ pub fn scene_needs(text: &str) -> Result<Vec<SolverSpec>, String> {
         segments: Option<usize>,
         quadrature: Option<usize>,
         given: bool,
-        named: Option<String>,
     }
     let body = strip_comments(text);
     let mut tables: Vec<Table> = Vec::new();
@@ -232,7 +231,6 @@ pub fn scene_needs(text: &str) -> Result<Vec<SolverSpec>, String> {
             "segments" => t.segments = Some(parse_int(value).ok_or("strand: segments must be an integer")?),
             "quadrature" => t.quadrature = Some(parse_int(value).ok_or("strand: quadrature must be an integer")?),
             "lengths" => t.given = value.starts_with('['),
-            "solver" => t.named = quoted_strings(value).into_iter().next(),
             _ => {}
         }
     }
@@ -248,9 +246,6 @@ pub fn scene_needs(text: &str) -> Result<Vec<SolverSpec>, String> {
             }
             spec.validate()?;
             out.push(spec);
-        }
-        if let Some(name) = t.named {
-            out.push(SolverSpec::parse(&name)?);
         }
     }
     Ok(out)

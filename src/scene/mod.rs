@@ -110,6 +110,9 @@ pub struct StrandSection {
     pub length: Spanned<f64>,
     /// Number of segments.
     pub segments: Spanned<usize>,
+    /// Segment lengths (m), root to tip, summing to `length`; uniform when absent.
+    #[serde(default)]
+    pub lengths: Option<Spanned<Vec<f64>>>,
     /// Gauss-Legendre points per segment.
     #[serde(default = "four")]
     pub quadrature: Spanned<usize>,
@@ -287,6 +290,23 @@ impl Checker<'_> {
         Ok(Scene { duration, output_interval, rtol, atol, strands })
     }
 
+    /// Given segment lengths: one per segment, each finite and positive, summing to `length`
+    /// (to 1e-9 relative: decimal input rounds, a real mismatch is far larger).
+    fn segment_lengths(&self, given: &Spanned<Vec<f64>>, n: usize, length: f64, field: &str) -> Result<Vec<f64>, SceneError> {
+        let l = given.get_ref();
+        if l.len() != n {
+            return Err(self.err(given, field, format!("has {} entries, segments = {n}", l.len())));
+        }
+        if let Some((i, x)) = l.iter().enumerate().find(|(_, x)| !(x.is_finite() && **x > 0.0)) {
+            return Err(self.err(given, format!("{field}[{i}]"), format!("{x} must be a positive length in m")));
+        }
+        let sum: f64 = l.iter().sum();
+        if (sum - length).abs() > 1e-9 * length {
+            return Err(self.err(given, field, format!("sum to {sum} m, length = {length} m")));
+        }
+        Ok(l.clone())
+    }
+
     fn strand_group(
         &self,
         s: &StrandSection,
@@ -311,6 +331,9 @@ impl Checker<'_> {
             return Err(self.err(&s.quadrature, field("quadrature"), format!("{quadrature} must be between 1 and 8")));
         }
         let mut model = StrandModel::uniform(hair, length, n);
+        if let Some(given) = &s.lengths {
+            model.lengths = self.segment_lengths(given, n, length, &field("lengths"))?;
+        }
         model.quadrature = quadrature;
         model.gravity = gravity;
         model.nu = nu;
