@@ -1,5 +1,6 @@
 //! Generated vs hand-written strand dynamics per segment count: residual, Jacobian, `J(s)` at
-//! the contact point, and one full IDA step.
+//! the contact point, and a full IDA step (the mean over `STEPS` consecutive steps, so that
+//! Jacobian evaluations and LU factorisations enter at IDA's own cadence).
 //!
 //! `cargo bench --bench generated_vs_handwritten` (add `-- residual/10` to filter). The model
 //! is a full-feature GA1 strand (gravity, drag, rest curvature, rotational inertia, internal
@@ -95,8 +96,8 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-/// Internal IDA steps per measured batch.
-const STEPS: usize = 20;
+/// Internal IDA steps per measured batch (divide the batch time by this for one step).
+const STEPS: usize = 200;
 /// Steps taken before measuring, so that the batch sees IDA's steady order and step size.
 const WARM_STEPS: usize = 50;
 
@@ -114,8 +115,9 @@ fn warm_ida(dynamics: Box<dyn StrandDynamics>, n: usize) -> Ida<StrandProblem> {
     ida
 }
 
-/// One full IDA step (BDF predictor, Newton iterations with residuals, Jacobian and LU when
-/// IDA asks for them), averaged over `STEPS` steps; the criterion time is per batch.
+/// `STEPS` consecutive IDA steps from the same warmed state (BDF predictor, Newton iterations
+/// with residuals, Jacobian and LU when IDA asks for them); the criterion time is per batch,
+/// and the counters printed say how many residuals and Jacobians a batch holds.
 fn ida_steps(c: &mut Criterion, label: &str, n: usize, full: bool) {
     let mut group = c.benchmark_group(format!("ida_{STEPS}_steps"));
     for which in ["generated", "handwritten"] {

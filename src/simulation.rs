@@ -28,7 +28,9 @@ pub struct StrandRun {
 }
 
 impl StrandRun {
-    /// Starts at `t = 0` from curvatures `q0` at rest, with consistent `v'(0)`.
+    /// Starts at `t = 0` from curvatures `q0` at rest (but for the rates the algebraic rows
+    /// fix where the mass matrix is singular, see [`from_state`](Self::from_state)), with
+    /// consistent `v'(0)`.
     pub fn new(dynamics: Box<dyn StrandDynamics>, q0: &[f64], tol: Tolerances) -> Result<Self, IdaError> {
         let dofs = dynamics.model().dofs();
         if q0.len() != dofs {
@@ -48,6 +50,13 @@ impl StrandRun {
         tol: Tolerances,
     ) -> Result<Self, IdaError> {
         let dofs = dynamics.model().dofs();
+        if q0.len() != dofs || v0.len() != dofs {
+            return Err(IdaError::InvalidInput(format!(
+                "state has {} + {} entries, the strand has {dofs} coordinates",
+                q0.len(),
+                v0.len()
+            )));
+        }
         let mut problem = StrandProblem::new(dynamics);
         let y: Vec<f64> = q0.iter().chain(v0).copied().collect();
         if y.iter().any(|x| !x.is_finite()) {

@@ -221,6 +221,10 @@ fn consistent_start_settles_the_algebraic_twist_rates() {
     problem.dynamics.forces(&y[..2 * n], &y[2 * n..], &mut f);
     let scale = f.iter().fold(0.0f64, |a, x| a.max(x.abs()));
     assert!(res.iter().all(|r| r.abs() <= 1e-10 * scale), "{res:?}");
+    // Starting again from the consistent state (a restart): accepted and kept, although the
+    // twist rows, the only forces on this vertical strand, are then pure rounding noise.
+    let (y2, _) = problem.consistent_start(&y).unwrap();
+    assert!(y2.iter().zip(&y).all(|(a, b)| (a - b).abs() <= 1e-12 * exact), "{y2:?} vs {y:?}");
 
     m.gamma = 0.0;
     let mut problem = StrandProblem::new(Box::new(Handwritten::new(m.clone())));

@@ -105,14 +105,12 @@ fn quick_report_properties_and_files() {
     assert!(md.contains("## References") && md.contains("Fixed-step schemes") && md.contains("quadrature order"));
     let svg = std::fs::read_to_string(dir.path().join("work_precision.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("polyline"));
-    // The PNG needs a system font; without one the Markdown says so instead.
+    // The PNG's labels use the crate's bitmap font, so it is drawn on any machine.
     let png = dir.path().join("work_precision.png");
-    if files.contains(&png) {
-        let bytes = std::fs::read(&png).unwrap();
-        assert_eq!(&bytes[1..4], b"PNG");
-    } else {
-        assert!(md.contains("PNG plot could not be drawn"));
-    }
+    assert!(files.contains(&png), "no PNG written: {files:?}");
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    assert!(!md.contains("PNG plot could not be drawn"));
 }
 
 #[test]

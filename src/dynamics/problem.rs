@@ -81,7 +81,8 @@ impl StrandProblem {
             let r = DVector::from_column_slice(&res[dofs..]);
             force_scale = force_scale.max(r.amax());
             let g = basis.transpose() * &r;
-            // Converged to rounding of the generalised forces.
+            // Converged to rounding of the generalised forces (exactly zero when the start was
+            // consistent by construction).
             if g.amax() <= SETTLE_TOLERANCE * force_scale {
                 return Ok(());
             }
@@ -93,10 +94,16 @@ impl StrandProblem {
             if svd.singular_values.min() <= SINGULAR_DAMPING * j_vv.amax().max(f64::MIN_POSITIVE) {
                 return Err(StartError::Index2 { directions: basis.ncols(), violation: g.amax() });
             }
-            let step = svd.solve(&(-g), 0.0).map_err(|_| StartError::Index2 { directions: basis.ncols(), violation: f64::NAN })?;
+            let step = svd.solve(&(-g), 0.0).map_err(|_| StartError::NoConvergence { iterations: 0 })?;
             let dv = basis * step;
             for (vi, d) in y[dofs..].iter_mut().zip(dv.iter()) {
                 *vi += d;
+            }
+            // When the null rows are the only forces, `g` and `force_scale` are the same
+            // rounding noise near the solution: a Newton step at rounding size ends it.
+            let v_scale = y[dofs..].iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            if dv.amax() <= SETTLE_TOLERANCE * v_scale {
+                return Ok(());
             }
         }
         Err(StartError::NoConvergence { iterations: SETTLE_ITERATIONS })

@@ -244,7 +244,9 @@ pub enum StrandError {
 }
 
 impl CoupledStrand {
-    /// Starts `dynamics` at time `t0` from `(q, v)`, with consistent `v'`.
+    /// Starts `dynamics` at time `t0` from `(q, v)`, made consistent by
+    /// [`StrandProblem::consistent_start`] (the rates fixed by the algebraic rows of a singular
+    /// mass matrix are replaced, then `v'` solved for).
     pub fn new(
         dynamics: Box<dyn StrandDynamics>,
         t0: f64,

@@ -606,7 +606,8 @@ fn panic_text(p: Box<dyn std::any::Any + Send>) -> String {
 /// Energy scale `E_s` (J) of a run, see the module documentation.
 pub fn energy_scale(model: &StrandModel, run: &Trajectory) -> f64 {
     let dynamic = run.energies.iter().map(|e| e.kinetic + e.elastic).fold(0.0, f64::max);
-    dynamic + model.rho_a * model.gravity.norm() * model.length().powi(2)
+    // Never zero (a strand without gravity that does not move): the ratios stay finite.
+    (dynamic + model.rho_a * model.gravity.norm() * model.length().powi(2)).max(f64::MIN_POSITIVE)
 }
 
 fn typed_kind(o: &Outcome) -> Option<String> {

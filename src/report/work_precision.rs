@@ -610,7 +610,8 @@ impl Report {
 
     /// Writes `work_precision.md`, `work_precision.csv`, `work_precision.png` and
     /// `work_precision.svg` into `dir`; returns the files written. A plot that cannot be drawn
-    /// (e.g. no system font for the PNG) is a warning in the Markdown, not an error.
+    /// (a plotters failure; the labels need no system font) is a warning in the Markdown, not
+    /// an error.
     pub fn write(&self, dir: &Path, command: &str) -> Result<Vec<PathBuf>, ReportError> {
         create_dir(dir)?;
         let mut files = Vec::new();

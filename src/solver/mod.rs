@@ -139,7 +139,8 @@ pub fn solver_for(model: &StrandModel, kind: SolverKind) -> Result<Box<dyn Stran
 
 /// A solver for `model`: the hand-written one, or the cheapest generated solver that covers
 /// the model's terms (`contact`: whether [`StrandDynamics::set_contact`] will be called with a
-/// force; a solver generated without the contact term panics if it is).
+/// force; a solver generated without the contact term refuses one with
+/// [`crate::dynamics::ContactUnsupported`]).
 pub fn solver_for_needs(
     model: &StrandModel,
     kind: SolverKind,
