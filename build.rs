@@ -33,10 +33,16 @@ fn main() {
         return;
     }
     let layout = plan::Layout::at(&root);
-    let entries = match plan::plan(&layout) {
+    let mut entries = match plan::plan(&layout) {
         Ok(e) => e,
         Err(e) => fail(&format!("hairhandle: cannot decide which solvers to build: {e}")),
     };
+    println!("cargo:rerun-if-env-changed=HAIRHANDLE_ONLY_GENERATED");
+    if let Ok(only) = std::env::var("HAIRHANDLE_ONLY_GENERATED") {
+        // Measurement aid (compile time per solver): compile only the named solvers.
+        let names: Vec<&str> = only.split(',').map(str::trim).collect();
+        entries.retain(|e| names.contains(&e.need.spec.name().as_str()));
+    }
     // (spec, solver file, kernel file)
     let mut sources: Vec<(spec::SolverSpec, PathBuf, PathBuf)> = Vec::new();
     let mut unserved = Vec::new();
