@@ -2,19 +2,14 @@
 //! `OUT_DIR/solvers.rs` that `src/solver/mod.rs` includes.
 //!
 //! - Needed solvers: `generated/solvers.toml`, what `scenes/*.toml` require, and every solver
-//!   file already in `generated/` (see `codegen/src/plan.rs`).
+//!   file already in `generated/` (see `codegen/spec/src/plan.rs`).
 //! - A committed `generated/<module>.rs` whose header hash matches its inputs is used as is.
 //! - With the `codegen` feature, missing or stale solvers are derived with Symbolica into
 //!   `OUT_DIR` (never into the source tree; `cargo run -p hairhandle-codegen` updates
 //!   `generated/`, and the freshness test checks it).
 //! - Otherwise the build fails with a message naming each solver and its regeneration command.
 
-#[path = "codegen/src/plan.rs"]
-#[allow(dead_code)]
-mod plan;
-#[path = "codegen/src/spec.rs"]
-#[allow(dead_code)]
-mod spec;
+use hairhandle_spec::{plan, spec};
 
 use std::path::{Path, PathBuf};
 

@@ -1,14 +1,8 @@
-//! The build decision of `build.rs` (`codegen/src/plan.rs`), without Symbolica: which solvers
+//! The build decision of `build.rs` (`codegen/spec/src/plan.rs`), without Symbolica: which solvers
 //! are needed, whether the committed files are fresh, and the failure message with the exact
 //! regeneration command when one is missing or stale.
 
-#[path = "../codegen/src/plan.rs"]
-#[allow(dead_code)]
-mod plan;
-#[path = "../codegen/src/spec.rs"]
-#[allow(dead_code)]
-mod spec;
-
+use hairhandle_spec::{plan, spec};
 use plan::{failure_message, plan, scene_needs, solver_list, Layout, Status};
 use spec::{input_hash, Lengths, SolverSpec, Terms};
 use std::path::{Path, PathBuf};

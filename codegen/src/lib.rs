@@ -2,7 +2,8 @@
 //!
 //! Stages (as in bindgen/prost: a library in stages, the command line in `main.rs`):
 //! 1. [`spec`]: what a solver is for (segment count, quadrature, lengths, terms), its name,
-//!    the hash of its inputs and its regeneration command (`std` only: shared with `build.rs`).
+//!    the hash of its inputs and its regeneration command (crate `hairhandle-spec`, `std`
+//!    only: shared with the root crate and its `build.rs`).
 //! 2. [`model`]: the per-segment kinematics and loads derived with Symbolica (the `f_m(z)`
 //!    entire functions stay opaque; the chain rule runs through `z`), and the directional
 //!    derivatives the Jacobian needs.
@@ -12,14 +13,14 @@
 //! 4. [`template`]: the O(N) recursion over segments (`driver.tmpl`), specialised so that
 //!    absent terms leave no code.
 //! 5. [`plan`]: which solvers the crate needs and whether the committed ones are fresh
-//!    (`std` only: used by `build.rs`).
+//!    (also `hairhandle-spec`: used by `build.rs`).
 
 pub mod emit;
 pub mod model;
-pub mod plan;
-pub mod spec;
 pub mod sym;
 pub mod template;
+
+pub use hairhandle_spec::{plan, spec};
 
 use spec::SolverSpec;
 use std::collections::HashMap;

@@ -11,9 +11,7 @@
 //! `build.rs` checks it against its inputs and writes the registry included below.
 
 pub mod ffamily;
-#[path = "../../codegen/src/spec.rs"]
-#[allow(dead_code)]
-pub mod spec;
+pub use hairhandle_spec::spec;
 
 use crate::dynamics::{Handwritten, StrandDynamics};
 use crate::model::{ModelError, StrandModel};

@@ -1,6 +1,6 @@
 //! The build decision: which solvers the crate needs, and which committed files serve them.
 //!
-//! Used by the root crate's `build.rs` (through `#[path]`, `std` only) and by its tests.
+//! Used by the root crate's `build.rs` (`std` only) and by its tests.
 //! Needed solvers are the union of
 //! - the list in `generated/solvers.toml` (`solvers = ["n10-g4-uniform-full", ...]`),
 //! - what `scenes/*.toml` require: for every `[[strand]]` (or `[strand]`) table with

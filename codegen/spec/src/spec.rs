@@ -1,8 +1,7 @@
 //! Solver specifications: what a generated solver is for, its canonical name, the hash of its
 //! inputs and the command that regenerates it.
 //!
-//! This file depends on `std` only: the root crate's `build.rs` and its tests include it with
-//! `#[path]`, so that deciding whether a committed solver is usable never needs Symbolica.
+//! `std` only, so that deciding whether a committed solver is usable never needs Symbolica.
 
 use std::fmt;
 use std::path::Path;
@@ -242,11 +241,12 @@ pub const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 
 /// Files of `codegen/src` that do not influence the generated code (the command line and
 /// the build decision); every other `.rs` file there is an input of every solver.
-pub const NOT_INPUTS: [&str; 2] = ["main.rs", "plan.rs"];
+pub const NOT_INPUTS: [&str; 1] = ["main.rs"];
 
 /// The hash of everything a generated file depends on: the generator version, the
-/// artifact's name (a solver name or a kernel key) and the derivation sources (`codegen/src/*.{rs,tmpl}` except [`NOT_INPUTS`], with
-/// line endings normalised). `codegen_src` is the `codegen/src` folder.
+/// artifact's name (a solver name or a kernel key) and the derivation sources
+/// (`codegen/src/*.{rs,tmpl}` except [`NOT_INPUTS`], and this file, which fixes names and
+/// layouts; line endings normalised). `codegen_src` is the `codegen/src` folder.
 pub fn input_hash(artifact: &str, codegen_src: &Path) -> Result<u64, String> {
     let mut h = FNV_OFFSET;
     h = fnv1a(b"hairhandle-codegen\0", h);
@@ -277,6 +277,7 @@ pub fn derivation_sources(codegen_src: &Path) -> Result<Vec<(String, String)>, S
         let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
         out.push((name, text));
     }
+    out.push(("spec.rs".into(), include_str!("spec.rs").to_owned()));
     out.sort();
     Ok(out)
 }
