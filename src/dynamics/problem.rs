@@ -26,9 +26,14 @@ impl StrandProblem {
     /// as given: use [`consistent_start`](Self::consistent_start) when `v` may violate the
     /// algebraic rows.
     pub fn consistent_yp(&mut self, y: &[f64]) -> Vec<f64> {
+        let eig = self.mass_eigen(&y[..y.len() / 2]);
+        self.yp_from(&eig, y)
+    }
+
+    /// `y'` of [`consistent_yp`](Self::consistent_yp) from the eigen-decomposition of `M(q)`.
+    fn yp_from(&mut self, eig: &nalgebra::SymmetricEigen<f64, nalgebra::Dyn>, y: &[f64]) -> Vec<f64> {
         let dofs = y.len() / 2;
         let (q, v) = y.split_at(dofs);
-        let eig = self.mass_eigen(q);
         let top = eig.eigenvalues.amax();
         let mut f = vec![0.0; dofs];
         self.dynamics.forces(q, v, &mut f);
@@ -64,7 +69,8 @@ impl StrandProblem {
             let basis = DMatrix::from_fn(dofs, null.len(), |r, c| eig.eigenvectors[(r, null[c])]);
             self.settle_algebraic(&mut y, &basis)?;
         }
-        let yp = self.consistent_yp(&y);
+        // Settling changes only `v`, so `M(q)` and its eigen-decomposition still hold.
+        let yp = self.yp_from(&eig, &y);
         Ok((y, yp))
     }
 
@@ -89,7 +95,7 @@ impl StrandProblem {
             self.dynamics.jacobian(0.0, y, &yp, &mut self.jac);
             let j_vv = self.jac.view((dofs, dofs), (dofs, dofs));
             let h = basis.transpose() * j_vv * basis;
-            let svd = h.clone().svd(true, true);
+            let svd = h.svd(true, true);
             // `g` does not depend on `v` along some null direction: index 2.
             if svd.singular_values.min() <= SINGULAR_DAMPING * j_vv.amax().max(f64::MIN_POSITIVE) {
                 return Err(StartError::Index2 { directions: basis.ncols(), violation: g.amax() });

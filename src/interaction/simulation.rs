@@ -250,12 +250,7 @@ impl SimLoop {
     }
 
     fn coefficients(&self) -> HapticCoefficients {
-        let p = self.hair.properties();
-        HapticCoefficients {
-            beta: p.beta,
-            friction: p.friction,
-        }
-        .scaled(self.config.coupling.share)
+        super::haptic::coefficients(self.hair).scaled(self.config.coupling.share)
     }
 
     /// Advances every strand to `cmd.time`; returns whether one failed.

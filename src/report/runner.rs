@@ -31,11 +31,6 @@ use std::time::Instant;
 /// radius) has no physical meaning: a run that reaches it has blown up.
 pub const BLOWUP_CURVATURE: f64 = 1e6;
 
-/// Eigenvalues of the mass matrix below this fraction of the largest are treated as zero by
-/// the pseudo-inverse of the symplectic Euler scheme (the same threshold as
-/// [`StrandProblem::consistent_yp`]).
-pub const PINV_RELATIVE_THRESHOLD: f64 = 1e-12;
-
 /// A contact force (on the strand) scripted in time.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ContactScript {
@@ -112,7 +107,7 @@ pub enum Method {
     },
     /// Semi-implicit (symplectic) Euler with fixed step `h` (s):
     /// `v += h M(q)^+ f(q, v)`, then `q += h v`, with `M^+` the pseudo-inverse
-    /// ([`PINV_RELATIVE_THRESHOLD`]); the scheme of most real-time hair simulators.
+    /// of [`StrandProblem::consistent_yp`]; the scheme of most real-time hair simulators.
     SymplecticEuler {
         /// Step (s).
         h: f64,
@@ -622,20 +617,6 @@ fn run_ida(spec: &RunSpec, dynamics: Box<dyn StrandDynamics>, rtol: f64, atol: f
     rec.out
 }
 
-/// Symmetric pseudo-inverse solve `M^+ f` (eigenvalues below the threshold dropped).
-fn pinv_solve(m: &DMatrix<f64>, f: &DVector<f64>) -> DVector<f64> {
-    let eig = m.clone().symmetric_eigen();
-    let top = eig.eigenvalues.amax();
-    let mut x = DVector::zeros(f.len());
-    for (i, &lambda) in eig.eigenvalues.iter().enumerate() {
-        if lambda > PINV_RELATIVE_THRESHOLD * top {
-            let u = eig.eigenvectors.column(i);
-            x += u * (u.dot(f) / lambda);
-        }
-    }
-    x
-}
-
 fn run_fixed(spec: &RunSpec, mut dynamics: Box<dyn StrandDynamics>, h: f64, implicit: bool) -> Trajectory {
     let mut rec = Recorder { model: &spec.model, per_segment: spec.per_segment, out: Trajectory::empty(Outcome::Finished) };
     rec.out.solver = dynamics.name();
@@ -663,14 +644,11 @@ fn run_fixed(spec: &RunSpec, mut dynamics: Box<dyn StrandDynamics>, h: f64, impl
     }
     let mut problem = StrandProblem::new(dynamics);
     let mut yp = problem.consistent_yp(&y);
-    let mut dynamics = problem.dynamics;
     let mut c = Counters { jacobian_evals: 1, linear_setups: 1, residual_evals: 1, ..Counters::default() };
     if let Some(o) = rec.record(0.0, &y) {
         rec.out.outcome = o;
         return rec.out;
     }
-    let mut m = DMatrix::zeros(dofs, dofs);
-    let mut f = vec![0.0; dofs];
     let mut jac = DMatrix::zeros(2 * dofs, 2 * dofs);
     let mut res = vec![0.0; 2 * dofs];
     let mut step = 0usize;
@@ -683,13 +661,13 @@ fn run_fixed(spec: &RunSpec, mut dynamics: Box<dyn StrandDynamics>, h: f64, impl
                 break 'samples;
             }
             if implicit {
-                if let Err(e) = set_contact(dynamics.as_mut(), t + h) {
+                if let Err(e) = set_contact(problem.dynamics.as_mut(), t + h) {
                     outcome = Outcome::Failed { t, kind: "ContactUnsupported".into(), message: e.to_string() };
                     break 'samples;
                 }
                 let trial: Vec<f64> = y.iter().zip(&yp).map(|(a, b)| a + h * b).collect();
-                dynamics.residual(&trial, &yp, &mut res);
-                dynamics.jacobian(1.0 / h, &trial, &yp, &mut jac);
+                problem.dynamics.residual(&trial, &yp, &mut res);
+                problem.dynamics.jacobian(1.0 / h, &trial, &yp, &mut jac);
                 c.residual_evals += 1;
                 c.jacobian_evals += 1;
                 c.linear_setups += 1;
@@ -705,17 +683,15 @@ fn run_fixed(spec: &RunSpec, mut dynamics: Box<dyn StrandDynamics>, h: f64, impl
                     *x += h * p;
                 }
             } else {
-                if let Err(e) = set_contact(dynamics.as_mut(), t) {
+                if let Err(e) = set_contact(problem.dynamics.as_mut(), t) {
                     outcome = Outcome::Failed { t, kind: "ContactUnsupported".into(), message: e.to_string() };
                     break 'samples;
                 }
-                let (q, v) = y.split_at(dofs);
-                dynamics.mass_matrix(q, &mut m);
-                dynamics.forces(q, v, &mut f);
+                // v' = M^+ f(q, v): the pseudo-inverse of the consistent start.
+                let a = problem.consistent_yp(&y).split_off(dofs);
                 c.residual_evals += 1;
                 c.jacobian_evals += 1;
                 c.linear_setups += 1;
-                let a = pinv_solve(&m, &DVector::from_column_slice(&f));
                 let (q, v) = y.split_at_mut(dofs);
                 for i in 0..dofs {
                     v[i] += h * a[i];

@@ -11,6 +11,7 @@
 
 use super::runner::ContactScript;
 use crate::model::{HairType, StrandModel};
+use crate::scene::{rest_curvature, RestShape};
 use nalgebra::{Matrix3, Vector3};
 
 /// A scene: one strand, its initial state and time span, and its scripted contact.
@@ -69,7 +70,7 @@ pub fn scene(name: &str, quick: bool) -> Option<Scene> {
         }
         "curly" => {
             let mut model = StrandModel::uniform(HairType::GC3, 0.1, 10);
-            model.rest = (0..10).flat_map(|_| [40.0, 200.0]).collect();
+            model.rest = rest_curvature(RestShape::Curly, 10, Some(40.0), Some(200.0));
             model.gamma = 2e-11;
             Some(Scene {
                 name: "curly",

@@ -22,6 +22,7 @@ use super::{create_dir, dynamics_for, preferred_equations, progress_bar, write_f
 use crate::dynamics::PointForce;
 use crate::model::{HairType, StrandModel};
 use crate::simulation::{StrandRun, Tolerances};
+use crate::scene::{rest_curvature, RestShape};
 use nalgebra::Vector3;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
@@ -371,7 +372,7 @@ pub fn cases() -> Vec<Case> {
             expect: Expect::FinishPassive,
             build: |quick| {
                 let mut m = StrandModel::uniform(HairType::GC3, 0.1, 10);
-                m.rest = (0..10).flat_map(|_| [40.0, 500.0]).collect();
+                m.rest = rest_curvature(RestShape::Curly, 10, Some(40.0), Some(500.0));
                 m.gamma = 2e-11;
                 let q0 = m.rest.clone();
                 let (t, samples) = if quick { (0.05, 10) } else { (0.5, 50) };
@@ -385,7 +386,7 @@ pub fn cases() -> Vec<Case> {
             expect: Expect::FinishPassive,
             build: |quick| {
                 let mut m = StrandModel::uniform(HairType::GC3, 0.1, 10);
-                m.rest = (0..10).flat_map(|_| [2000.0, 200.0]).collect();
+                m.rest = rest_curvature(RestShape::Curly, 10, Some(2000.0), Some(200.0));
                 m.gamma = 2e-11;
                 let q0 = m.rest.clone();
                 let (t, samples) = if quick { (0.05, 10) } else { (0.5, 50) };

@@ -353,13 +353,13 @@ fn run_scene(
     };
     // Solver and Jacobian variants at the scene's quadrature.
     for equations in [Equations::Generated, Equations::Handwritten] {
+        let available = dynamics_for(&scene.model, equations, contact);
+        if let Err(e) = &available {
+            report.warnings.push(format!("{}: {equations} equations unavailable: {e}", scene.name));
+        }
         for (jacobian, analytic) in [("analytic", true), ("dq", false)] {
-            if let Err(e) = dynamics_for(&scene.model, equations, contact) {
-                let msg = format!("{}: {equations} equations unavailable: {e}", scene.name);
-                if !report.warnings.contains(&msg) {
-                    report.warnings.push(msg);
-                }
-                report.rows.push(unavailable(Family::Solver, equations, Some(jacobian), g4, &e));
+            if let Err(e) = &available {
+                report.rows.push(unavailable(Family::Solver, equations, Some(jacobian), g4, e));
                 bar.inc((rtols.len() * repeats) as u64);
                 continue;
             }
