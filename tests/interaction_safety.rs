@@ -344,3 +344,40 @@ fn stall_zeroes_the_force_exactly_at_the_watchdog_timeout() {
     haptic.shutdown().unwrap();
     assert_eq!(log.last_force(), Some(Vector3::zeros()));
 }
+
+/// Hair stiffer than the guard's damping limit (H2: beta 11.1 N s/m against a 5 N s/m limit):
+/// the loop scales the coefficients down to the limit once, and the guard, told the limited
+/// damping, sends that force unscaled (it scaled it by 5/11.1 a second time before).
+#[test]
+fn damping_above_the_guard_limit_is_scaled_once() {
+    let (config, session) = config();
+    let (dev, _log, _) = device(&session);
+    let (cmd_tx, cmd_rx) = triple_buffer(ContactCommand::initial(HairType::H2));
+    let (frame_tx, frame_rx) = triple_buffer(StrandFrame::default());
+    let sim_config = SimConfig { hair: HairType::H2, ..config.sim.clone() };
+    let mut sim = SimLoop::new(sim_config, cmd_rx, vec![frame_tx], 0.0).unwrap();
+    let guard = hairhandle::haptics::GuardConfig { max_damping: 5.0, ..hairhandle::haptics::GuardConfig::for_device(&DeviceInfo::omega3()) };
+    let haptic_config = HapticConfig { guard: Some(guard), ..HapticConfig::default() };
+    let mut haptic = HapticLoop::new(dev, &haptic_config, frame_rx, cmd_tx, ControlState::new(HairType::H2)).unwrap();
+    let controls = ControlState::new(HairType::H2);
+    let (mut checked, mut since) = (0, None);
+    for k in 0..1500u64 {
+        let t = k as f64 * 1e-3;
+        let r = haptic.tick(t, &controls).unwrap();
+        if k % 2 == 1 {
+            sim.step(&mut || t);
+        }
+        since = r.contact.map(|_| since.unwrap_or(t));
+        // Fully ramped in (50 ms after the contact began) and well below the force clamp.
+        if let (Some(law), Some(t0)) = (r.law, since) {
+            let expected = law.device_force().norm();
+            if t - t0 > 0.06 && expected > 1e-3 && expected < 10.0 {
+                // Same vector up to the device mapping (a rotation): rounding only.
+                assert!((r.sent.norm() - expected).abs() <= 1e-12 * expected, "tick {k}: sent {} N, law {expected} N", r.sent.norm());
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 100, "only {checked} ramped contact ticks");
+    haptic.shutdown().unwrap();
+}

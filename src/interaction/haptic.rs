@@ -228,14 +228,14 @@ impl<D: HapticDevice> HapticLoop<D> {
         };
 
         let contact = self.tracker.contact().copied();
-        let law = contact.map(|c| {
-            let limited = self.device.guard().limit_damping(self.coefficients);
-            haptic_force(&limited, &tool.velocity, &c.tangent)
-        });
+        // The law uses coefficients within the guard's passive limit, and the request states
+        // that damping, so the guard does not scale the force a second time.
+        let limited = self.device.guard().limit_damping(self.coefficients);
+        let law = contact.map(|c| haptic_force(&limited, &tool.velocity, &c.tangent));
         let request = match &law {
             Some(split) => ForceRequest::viscous(
                 self.mapping.vector_to_device(&split.device_force()),
-                &self.coefficients,
+                &limited,
             ),
             None => ForceRequest::none(),
         };
