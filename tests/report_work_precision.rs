@@ -4,14 +4,15 @@
 use hairhandle::report::runner::{error_norms, integrate, ContactScript, Method, Outcome, RunSpec};
 use hairhandle::report::scenes::{scene, tilted_strand};
 use hairhandle::report::work_precision::{tolerances, work_precision, Config, Family, Report, Row};
-use hairhandle::report::{Equations, ReportError};
+use hairhandle::report::ReportError;
+use hairhandle::solver::SolverKind;
 use nalgebra::Vector3;
 
 fn quick_hanging() -> Report {
     work_precision(&Config { scenes: vec!["hanging".into()], quick: true, repeats: 1, progress: false }).unwrap()
 }
 
-fn sweep<'a>(report: &'a Report, equations: Equations, jacobian: &str) -> Vec<&'a Row> {
+fn sweep<'a>(report: &'a Report, equations: SolverKind, jacobian: &str) -> Vec<&'a Row> {
     report
         .rows_of("hanging", Family::Solver)
         .into_iter()
@@ -28,7 +29,7 @@ fn quick_report_properties_and_files() {
     //    time-series error (measured: about 100-fold per step, BDF tracks the tolerance);
     //    overall at least 1e3 between rtol 1e-2 and 1e-8.
     for jacobian in ["analytic", "dq"] {
-        let rows = sweep(&report, Equations::Handwritten, jacobian);
+        let rows = sweep(&report, SolverKind::Handwritten, jacobian);
         assert_eq!(rows.len(), rtols.len(), "{jacobian}");
         let errs: Vec<f64> = rows.iter().map(|r| r.errors.expect("finished").series_max).collect();
         for w in errs.windows(2) {
@@ -61,7 +62,7 @@ fn quick_report_properties_and_files() {
     assert!(diff <= 0.1 * smallest, "reference difference {diff:e} vs smallest error {smallest:e}");
 
     // 3. Generated equations: unavailable (typed) or measured like the hand-written ones.
-    for r in report.rows_of("hanging", Family::Solver).iter().filter(|r| r.equations == Equations::Generated) {
+    for r in report.rows_of("hanging", Family::Solver).iter().filter(|r| r.equations == SolverKind::Generated) {
         match &r.outcome {
             Outcome::Rejected { kind, .. } => assert_eq!(kind, "Unavailable"),
             o => assert!(o.finished() && r.errors.is_some(), "{o}"),
@@ -129,7 +130,7 @@ fn short_spec(duration: f64, samples: usize) -> RunSpec {
         duration,
         samples,
         contact: None,
-        equations: Equations::Handwritten,
+        equations: SolverKind::Handwritten,
         step_budget: 100_000,
         per_segment: 4,
     }

@@ -12,8 +12,8 @@
 //! ends with a clear outcome in bounded time), samples of the centreline and the energy, and two
 //! fixed-step schemes of the kind real-time hair simulators use.
 //!
-//! The choice between the generated and the hand-written equations is made in exactly one
-//! place, [`dynamics_for`].
+//! Solvers come from [`crate::solver::solver_for_needs`]; [`preferred_equations`] says which
+//! kind a report uses by default.
 
 pub mod plot;
 pub mod runner;
@@ -22,10 +22,9 @@ pub mod stability;
 pub mod table;
 pub mod work_precision;
 
-use crate::dynamics::{Handwritten, StrandDynamics};
-use crate::model::{ModelError, StrandModel};
+use crate::model::StrandModel;
+use crate::solver::{find_generated, required_terms, SolverError, SolverKind};
 use clap::Subcommand;
-use std::fmt;
 use std::path::PathBuf;
 
 /// `hairhandle report ...`.
@@ -119,64 +118,22 @@ fn command_line() -> String {
     parts.join(" ")
 }
 
-/// Which implementation of the strand equations (`docs/discretisation.md`) a run uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Equations {
-    /// The solver generated for the model's specification (`crate::solver`).
-    Generated,
-    /// The hand-written reference, [`Handwritten`].
-    Handwritten,
-}
-
-impl fmt::Display for Equations {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Equations::Generated => "generated",
-            Equations::Handwritten => "handwritten",
-        })
+/// The equations a report uses by default: generated when a compiled-in solver covers
+/// `model`, else hand-written.
+pub fn preferred_equations(model: &StrandModel, contact: bool) -> SolverKind {
+    if model.validate().is_ok() && find_generated(model, required_terms(model, contact)).is_some() {
+        SolverKind::Generated
+    } else {
+        SolverKind::Handwritten
     }
 }
 
-/// Why [`dynamics_for`] made no solver.
-#[derive(Debug, thiserror::Error, PartialEq)]
-pub enum SolverChoiceError {
-    /// The model is invalid (a typed error naming the parameter).
-    #[error(transparent)]
-    Model(#[from] ModelError),
-    /// The requested implementation is not available for this model (e.g. no generated
-    /// solver compiled in); the text says why and how to get one.
-    #[error("{0}")]
-    Unavailable(String),
-}
-
-/// The equations for `model`: the one place where the reports choose between the generated
-/// and the hand-written solver. `contact`: whether a contact force will be set (a generated
-/// solver without the contact term must not receive one).
-///
-/// The model is validated first, so an invalid parameter is a [`SolverChoiceError::Model`].
-pub fn dynamics_for(
-    model: &StrandModel,
-    equations: Equations,
-    contact: bool,
-) -> Result<Box<dyn StrandDynamics>, SolverChoiceError> {
-    model.validate()?;
-    match equations {
-        Equations::Handwritten => Ok(Box::new(Handwritten::new(model.clone()))),
-        Equations::Generated => {
-            crate::solver::solver_for_needs(model, crate::solver::SolverKind::Generated, contact).map_err(|e| match e {
-                crate::solver::SolverError::Model(m) => SolverChoiceError::Model(m),
-                other => SolverChoiceError::Unavailable(other.to_string()),
-            })
-        }
-    }
-}
-
-/// The equations a report uses by default: generated when available for `model`, else
-/// hand-written.
-pub fn preferred_equations(model: &StrandModel, contact: bool) -> Equations {
-    match dynamics_for(model, Equations::Generated, contact) {
-        Ok(_) => Equations::Generated,
-        Err(_) => Equations::Handwritten,
+/// The outcome label of a solver that could not be made: `Model` (an invalid parameter) or
+/// `Unavailable` (no generated solver compiled in).
+pub(crate) fn solver_error_kind(e: &SolverError) -> &'static str {
+    match e {
+        SolverError::Model(_) => "Model",
+        SolverError::NotGenerated { .. } => "Unavailable",
     }
 }
 
@@ -211,7 +168,7 @@ pub enum ReportError {
         /// The scene.
         scene: String,
         /// The cause.
-        source: SolverChoiceError,
+        source: SolverError,
     },
 }
 

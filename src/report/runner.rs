@@ -19,7 +19,8 @@
 //! Initial values are consistent in the same way as in `StrandRun`
 //! ([`StrandProblem::consistent_start`]), and IDA gets the same options apart from the budget.
 
-use super::{dynamics_for, Equations, SolverChoiceError};
+use super::solver_error_kind;
+use crate::solver::{solver_for_needs, SolverKind};
 use crate::dynamics::{energy, ContactUnsupported, Energy, PointForce, StrandDynamics, StrandProblem};
 use crate::ida::{CallbackError, DaeProblem, Ida, IdaError, IdaOptions, IdaStats, Tolerance};
 use crate::model::kinematics::polyline;
@@ -148,7 +149,7 @@ pub struct RunSpec {
     /// The scripted contact, if any.
     pub contact: Option<ContactScript>,
     /// Which equations.
-    pub equations: Equations,
+    pub equations: SolverKind,
     /// Largest number of steps (IDA's internal steps, or fixed steps).
     pub step_budget: i64,
     /// Centreline points sampled per segment (plus the tip).
@@ -437,21 +438,14 @@ pub fn ida_error_kind(e: &IdaError) -> String {
     }
 }
 
-fn choice_kind(e: &SolverChoiceError) -> &'static str {
-    match e {
-        SolverChoiceError::Model(_) => "Model",
-        SolverChoiceError::Unavailable(_) => "Unavailable",
-    }
-}
-
 /// Integrates `spec` with `method`. Never panics on bad input: every problem becomes an
 /// [`Outcome`].
 pub fn integrate(spec: &RunSpec, method: Method) -> Trajectory {
     let start = Instant::now();
     let mut out = match check_spec(spec) {
         Err(outcome) => Trajectory::empty(outcome),
-        Ok(()) => match dynamics_for(&spec.model, spec.equations, spec.contact.is_some()) {
-            Err(e) => Trajectory::empty(Outcome::Rejected { kind: choice_kind(&e).into(), message: e.to_string() }),
+        Ok(()) => match solver_for_needs(&spec.model, spec.equations, spec.contact.is_some()) {
+            Err(e) => Trajectory::empty(Outcome::Rejected { kind: solver_error_kind(&e).into(), message: e.to_string() }),
             Ok(dynamics) => match method {
                 Method::Ida { rtol, atol, analytic_jacobian } => run_ida(spec, dynamics, rtol, atol, analytic_jacobian),
                 Method::SymplecticEuler { h } => run_fixed(spec, dynamics, h, false),

@@ -3,7 +3,7 @@
 //!
 //! Integrations run through [`super::runner`] (IDA with the options and consistent initial
 //! values of [`StrandRun`], plus a step budget) at `rtol = atol = 1e-6` unless a case says
-//! otherwise, on the equations users get by default ([`preferred_equations`]); invalid requests go through the public API ([`StrandRun`], [`dynamics_for`]).
+//! otherwise, on the equations users get by default ([`preferred_equations`]); invalid requests go through the public API ([`StrandRun`], [`solver_for_needs`]).
 //! A case passes when its outcome is the expected one, no sample holds a NaN, and its energy
 //! check and any case-specific check hold. A panic anywhere is caught and reported as a failed
 //! case (it never stops the suite).
@@ -18,7 +18,8 @@
 use super::runner::{integrate, Counters, ContactScript, Method, Outcome, RunSpec, Trajectory};
 use super::scenes::tilted_strand;
 use super::table::{ms, sci, Table};
-use super::{create_dir, dynamics_for, preferred_equations, progress_bar, write_file, Equations, ReportError, SolverChoiceError};
+use super::{create_dir, preferred_equations, progress_bar, solver_error_kind, write_file, ReportError};
+use crate::solver::{solver_for_needs, SolverError, SolverKind};
 use crate::dynamics::PointForce;
 use crate::model::{HairType, StrandModel};
 use crate::simulation::{StrandRun, Tolerances};
@@ -244,7 +245,7 @@ fn ida_kind(e: &crate::ida::IdaError) -> (String, String) {
 fn fresh_run(tol: Tolerances) -> Result<StrandRun, (String, String)> {
     let m = tilted_strand(4);
     let q0 = vec![0.0; m.dofs()];
-    let d = dynamics_for(&m, preferred_equations(&m, true), true).map_err(|e| ("Model".to_string(), e.to_string()))?;
+    let d = solver_for_needs(&m, preferred_equations(&m, true), true).map_err(|e| (solver_error_kind(&e).to_string(), e.to_string()))?;
     StrandRun::new(d, &q0, tol).map_err(|e| ida_kind(&e))
 }
 
@@ -522,7 +523,7 @@ pub fn cases() -> Vec<Case> {
                     let m = tilted_strand(4);
                     let mut q0 = vec![0.0; m.dofs()];
                     q0[3] = f64::NAN;
-                    let d = || dynamics_for(&m, preferred_equations(&m, false), false).map_err(|e| ("Model".to_string(), e.to_string()));
+                    let d = || solver_for_needs(&m, preferred_equations(&m, false), false).map_err(|e| (solver_error_kind(&e).to_string(), e.to_string()));
                     let first = StrandRun::new(d()?, &q0, tol()).map(|_| ()).map_err(|e| ida_kind(&e));
                     let mut v0 = vec![0.0; m.dofs()];
                     v0[0] = f64::NAN;
@@ -543,7 +544,7 @@ pub fn cases() -> Vec<Case> {
             build: |_| {
                 request(|| {
                     let m = tilted_strand(4);
-                    let d = dynamics_for(&m, preferred_equations(&m, false), false).map_err(|e| ("Model".to_string(), e.to_string()))?;
+                    let d = solver_for_needs(&m, preferred_equations(&m, false), false).map_err(|e| (solver_error_kind(&e).to_string(), e.to_string()))?;
                     StrandRun::new(d, &[0.0; 3], tol()).map(|_| "accepted".into()).map_err(|e| ida_kind(&e))
                 })
             },
@@ -558,12 +559,9 @@ pub fn cases() -> Vec<Case> {
                     let mut m = tilted_strand(4);
                     m.ei = f64::NAN;
                     // Both implementations must refuse it with the model's typed error.
-                    let kind = |e: SolverChoiceError| match e {
-                        SolverChoiceError::Model(m) => ("Model".to_string(), m.to_string()),
-                        other => ("Unavailable".to_string(), other.to_string()),
-                    };
-                    let generated = dynamics_for(&m, Equations::Generated, false).map(|_| ()).map_err(kind);
-                    let handwritten = dynamics_for(&m, Equations::Handwritten, false).map(|_| ()).map_err(kind);
+                    let kind = |e: SolverError| (solver_error_kind(&e).to_string(), e.to_string());
+                    let generated = solver_for_needs(&m, SolverKind::Generated, false).map(|_| ()).map_err(kind);
+                    let handwritten = solver_for_needs(&m, SolverKind::Handwritten, false).map(|_| ()).map_err(kind);
                     match (generated, handwritten) {
                         (Err(g), Err(h)) if g.0 == h.0 => Err((h.0, format!("generated: {}; handwritten: {}", g.1, h.1))),
                         (Err(g), Err(h)) => Err((format!("{}/{}", g.0, h.0), format!("generated: {}; handwritten: {}", g.1, h.1))),

@@ -22,7 +22,8 @@ use super::plot::{self, Curve, Panel};
 use super::runner::{error_norms, integrate, Counters, ErrorNorms, Method, Outcome, RunSpec, Trajectory};
 use super::scenes::{self, Scene, SCENES};
 use super::table::{median, ms, raw, sci, Table};
-use super::{create_dir, dynamics_for, preferred_equations, progress_bar, write_file, Equations, ReportError, SolverChoiceError};
+use super::{create_dir, preferred_equations, progress_bar, write_file, ReportError};
+use crate::solver::{solver_for_needs, SolverError, SolverKind};
 use std::path::{Path, PathBuf};
 
 /// What to run.
@@ -100,8 +101,8 @@ pub struct Row {
     pub family: Family,
     /// `ida`, `symplectic-euler` or `implicit-euler`.
     pub scheme: &'static str,
-    /// Equations.
-    pub equations: Equations,
+    /// SolverKind.
+    pub equations: SolverKind,
     /// `analytic` or `dq` (IDA only).
     pub jacobian: Option<&'static str>,
     /// Gauss-Legendre points per segment.
@@ -193,7 +194,7 @@ pub struct Report {
     pub warnings: Vec<String>,
 }
 
-fn spec(scene: &Scene, quadrature: usize, equations: Equations) -> RunSpec {
+fn spec(scene: &Scene, quadrature: usize, equations: SolverKind) -> RunSpec {
     let mut model = scene.model.clone();
     model.quadrature = quadrature;
     RunSpec {
@@ -263,7 +264,7 @@ pub fn work_precision(config: &Config) -> Result<Report, ReportError> {
 
 fn reference(scene: &Scene, quadrature: usize, rtol: f64, bar: &indicatif::ProgressBar) -> Result<Trajectory, ReportError> {
     bar.set_message(format!("{}: reference G{quadrature} rtol {rtol:e}", scene.name));
-    let r = integrate(&spec(scene, quadrature, Equations::Handwritten), ida(rtol, true));
+    let r = integrate(&spec(scene, quadrature, SolverKind::Handwritten), ida(rtol, true));
     bar.inc(1);
     if r.outcome.finished() {
         Ok(r)
@@ -333,7 +334,7 @@ fn run_scene(
         reference: label.to_string(),
         outcome: traj.outcome.clone(),
     };
-    let unavailable = |family, equations, jacobian, quadrature, e: &SolverChoiceError| Row {
+    let unavailable = |family, equations, jacobian, quadrature, e: &SolverError| Row {
         scene: scene.name.into(),
         family,
         scheme: "ida",
@@ -352,8 +353,8 @@ fn run_scene(
         outcome: Outcome::Rejected { kind: "Unavailable".into(), message: e.to_string() },
     };
     // Solver and Jacobian variants at the scene's quadrature.
-    for equations in [Equations::Generated, Equations::Handwritten] {
-        let available = dynamics_for(&scene.model, equations, contact);
+    for equations in [SolverKind::Generated, SolverKind::Handwritten] {
+        let available = solver_for_needs(&scene.model, equations, contact);
         if let Err(e) = &available {
             report.warnings.push(format!("{}: {equations} equations unavailable: {e}", scene.name));
         }
@@ -368,7 +369,7 @@ fn run_scene(
                 let s = spec(scene, g4, equations);
                 let (traj, walls, det) = timed(&s, ida(rtol, analytic), repeats, bar);
                 report.rows.push(row(Family::Solver, "ida", equations, Some(jacobian), g4, Some(rtol), None, &traj, &walls, det, &reference4, &ref4_label));
-                if equations == Equations::Handwritten && analytic {
+                if equations == SolverKind::Handwritten && analytic {
                     // The same run judged against the high-quadrature reference.
                     report.rows.push(row(Family::Quadrature, "ida", equations, Some(jacobian), g4, Some(rtol), None, &traj, &walls, det, &reference8, &ref8_label));
                 }
@@ -379,9 +380,9 @@ fn run_scene(
     for &g in QUADRATURES.iter().filter(|&&g| g != g4) {
         for &rtol in rtols {
             bar.set_message(format!("{}: IDA handwritten G{g} rtol {rtol:e}", scene.name));
-            let s = spec(scene, g, Equations::Handwritten);
+            let s = spec(scene, g, SolverKind::Handwritten);
             let (traj, walls, det) = timed(&s, ida(rtol, true), repeats, bar);
-            report.rows.push(row(Family::Quadrature, "ida", Equations::Handwritten, Some("analytic"), g, Some(rtol), None, &traj, &walls, det, &reference8, &ref8_label));
+            report.rows.push(row(Family::Quadrature, "ida", SolverKind::Handwritten, Some("analytic"), g, Some(rtol), None, &traj, &walls, det, &reference8, &ref8_label));
         }
     }
     // Fixed-step schemes.
@@ -509,7 +510,7 @@ impl Report {
                 let best = rows.iter().min_by(|a, b| a.wall_median_s.total_cmp(&b.wall_median_s));
                 let hw = rows
                     .iter()
-                    .filter(|r| r.scheme == "ida" && r.equations == Equations::Handwritten && r.jacobian == Some("analytic"))
+                    .filter(|r| r.scheme == "ida" && r.equations == SolverKind::Handwritten && r.jacobian == Some("analytic"))
                     .min_by(|a, b| a.wall_median_s.total_cmp(&b.wall_median_s));
                 let se = self.rows.iter().find(|r| r.scene == s.name && r.scheme == "symplectic-euler" && r.h.is_some_and(|h| (h - 1e-3).abs() < 1e-12));
                 let se_text = match se {
