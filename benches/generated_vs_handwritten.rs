@@ -5,14 +5,14 @@
 //! `cargo bench --bench generated_vs_handwritten` (add `-- residual/10` to filter). The model
 //! is a full-feature GA1 strand (gravity, drag, rest curvature, rotational inertia, internal
 //! damping) with a contact force, in a moderately curved random state; the generated solver
-//! is the full-feature one for that N, the reduced rows use `n10-g4-uniform-gravity+damping`
-//! on a model without the other terms.
+//! is the recursion over `kernels-g4-drag+rotinertia+contact`, the reduced rows use
+//! `kernels-g4-plain` (gravity and damping only) on a model without the other terms.
 
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion};
 use hairhandle::dynamics::{Handwritten, PointForce, StrandDynamics, StrandProblem};
 use hairhandle::ida::{Ida, IdaOptions, Tolerance};
 use hairhandle::model::{HairType, StrandModel};
-use hairhandle::solver::{find_generated, required_terms};
+use hairhandle::solver::{solver_for_needs, SolverKind};
 use nalgebra::{DMatrix, Vector3};
 use std::hint::black_box;
 
@@ -37,8 +37,7 @@ fn state(n: usize) -> (Vec<f64>, Vec<f64>) {
 
 fn solvers(n: usize, full: bool) -> Option<(Box<dyn StrandDynamics>, Box<dyn StrandDynamics>)> {
     let m = model(n, full);
-    let e = find_generated(&m, required_terms(&m, full))?;
-    let mut gen = (e.make)(m.clone());
+    let mut gen = solver_for_needs(&m, SolverKind::Generated, full).ok()?;
     let mut hw: Box<dyn StrandDynamics> = Box::new(Handwritten::new(m.clone()));
     if full {
         let c = Some(PointForce { s: 0.6 * m.length(), force: Vector3::new(1e-4, -2e-4, 5e-5) });

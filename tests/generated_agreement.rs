@@ -1,4 +1,6 @@
-//! Every compiled-in generated solver against the hand-written oracle, on random states.
+//! The generated recursion over every compiled-in kernel set, at several segment counts,
+//! both kinds of lengths and with and without the run-time terms, against the hand-written
+//! oracle on random states.
 //!
 //! Both compute the same discrete equations (`docs/discretisation.md`) with exact derivatives,
 //! by different algorithms (generated: Symbolica-derived per-segment kernels in the start
@@ -10,8 +12,8 @@
 
 use hairhandle::dynamics::{Handwritten, PointForce, StrandDynamics};
 use hairhandle::model::{HairType, StrandModel};
-use hairhandle::solver::spec::{Lengths, Terms};
-use hairhandle::solver::{generated, Entry};
+use hairhandle::solver::spec::{Lengths, SolverSpec, Terms};
+use hairhandle::solver::{generated_with, kernel_sets, KernelSet};
 use nalgebra::{DMatrix, Vector3};
 
 /// Relative agreement demanded (see the module documentation).
@@ -112,12 +114,12 @@ fn contact_for(model: &StrandModel, rng: &mut Rng) -> PointForce {
 
 /// Largest relative differences seen (residual, Jacobian, mass matrix, forces, centreline and
 /// J(s) at a contact point), for the log.
-fn compare(entry: &Entry, unit: bool, seed: u64) -> [f64; 5] {
+fn compare(case: &Case, unit: bool, seed: u64) -> [f64; 5] {
     let mut worst = [0.0f64; 5];
-    let spec = entry.spec;
+    let spec = case.spec;
     let mut rng = Rng(seed);
     let model = model_for(spec.segments, spec.lengths, spec.terms, unit, &mut rng);
-    let mut gen = (entry.make)(model.clone());
+    let mut gen = generated_with(case.set, &model, spec.terms.contact).unwrap();
     let mut hw = Handwritten::new(model.clone());
     let d = model.dofs();
     for kind in 0..3 {
@@ -153,9 +155,13 @@ fn compare(entry: &Entry, unit: bool, seed: u64) -> [f64; 5] {
             let (mut f1, mut f2) = (vec![0.0; d], vec![0.0; d]);
             gen.forces(&y[..d], &y[d..], &mut f1);
             hw.forces(&y[..d], &y[d..], &mut f2);
-            let e = rel(&f1, &f2);
+            // f vanishes exactly for a straight strand without loads (N = 1, no terms): then
+            // one side is 0 and the other rounding noise (3e-18). Measure against the scale of
+            // the equations of motion (same units) when that is larger.
+            let scale = f2.iter().map(|x| x * x).sum::<f64>().sqrt().max(r2[d..].iter().map(|x| x * x).sum::<f64>().sqrt());
+            let e = f1.iter().zip(&f2).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt() / scale;
             worst[3] = worst[3].max(e);
-            assert!(e < TOL, "{what}: forces differ by {e:e}");
+            assert!(e < TOL, "{what}: forces differ by {e:e}\n{f1:?}\n{f2:?}");
             // Placement: the centreline and J(s) at a contact point, including both ends,
             // a segment boundary and a random point (positions relative to the strand's extent
             // from the root, which the root offset would otherwise hide).
@@ -180,11 +186,11 @@ fn compare(entry: &Entry, unit: bool, seed: u64) -> [f64; 5] {
 
 /// Central differences of the generated residual along `e_c` (y) + `cj e_c` (y'), against the
 /// generated Jacobian's column c.
-fn central_differences(entry: &Entry, seed: u64) {
-    let spec = entry.spec;
+fn central_differences(case: &Case, seed: u64) {
+    let spec = case.spec;
     let mut rng = Rng(seed);
     let model = model_for(spec.segments, spec.lengths, spec.terms, true, &mut rng);
-    let mut gen = (entry.make)(model.clone());
+    let mut gen = generated_with(case.set, &model, spec.terms.contact).unwrap();
     if spec.terms.contact {
         gen.set_contact(Some(contact_for(&model, &mut rng))).unwrap();
     }
@@ -217,23 +223,47 @@ fn central_differences(entry: &Entry, seed: u64) {
     assert!(e < 1e-7, "{}: jacobian vs central differences: {e:e}", spec.name());
 }
 
+/// One configuration of the recursion: a kernel set and what the run-time data make of it.
+struct Case {
+    set: &'static KernelSet,
+    spec: SolverSpec,
+}
+
+/// Every kernel set at N = 1, 2, 5, 13 (prime, no committed file ever had it) and 24; with
+/// all run-time terms (gravity, rest, damping) and uniform lengths, and with none of them and
+/// given lengths.
+fn cases() -> Vec<Case> {
+    let mut v = Vec::new();
+    for &set in kernel_sets() {
+        for n in [1, 2, 5, 13, 24] {
+            for (lengths, runtime) in [(Lengths::Uniform, true), (Lengths::Given, false)] {
+                let terms = Terms { gravity: runtime, rest: runtime, damping: runtime, ..set.key.terms() };
+                v.push(Case { set, spec: SolverSpec { segments: n, quadrature: set.key.quadrature, lengths, terms } });
+            }
+        }
+    }
+    v
+}
+
 #[test]
 fn generated_jacobian_matches_central_differences() {
-    for (i, entry) in generated().iter().enumerate() {
-        central_differences(entry, 99 + i as u64);
+    for (i, case) in cases().iter().enumerate() {
+        central_differences(case, 99 + i as u64);
     }
 }
 
 #[test]
-fn every_generated_solver_matches_handwritten() {
-    assert!(!generated().is_empty());
-    for (i, entry) in generated().iter().enumerate() {
-        let a = compare(entry, true, 17 + i as u64);
-        let b = compare(entry, false, 1017 + i as u64);
+fn every_kernel_set_matches_handwritten() {
+    // The three shipped sets; a test that found none would prove nothing.
+    assert!(kernel_sets().len() >= 3, "kernel sets compiled in: {:?}", kernel_sets());
+    for (i, case) in cases().iter().enumerate() {
+        let a = compare(case, true, 17 + i as u64);
+        let b = compare(case, false, 1017 + i as u64);
         let w: Vec<String> = a.iter().zip(b).map(|(x, y)| format!("{:.1e}", x.max(y))).collect();
         eprintln!(
-            "{:<34} worst relative difference: residual {}, jacobian {}, mass {}, forces {}, placement {}",
-            entry.spec.name(),
+            "{:<44} {:<36} worst relative difference: residual {}, jacobian {}, mass {}, forces {}, placement {}",
+            case.spec.name(),
+            case.set.key.name(),
             w[0],
             w[1],
             w[2],

@@ -1,19 +1,24 @@
-//! A scene-specialised (reduced) solver against the full one, and the selection between them.
+//! A reduced kernel set against the full one, and the selection between them.
 //!
-//! `n10-g4-uniform-gravity+damping` has no drag, contact, rest curvature or rotational
-//! inertia in its code; on a model that has none of them it must give the full solver's
-//! results. The two are different optimised programs of the same expressions (the absent
-//! terms' coefficients are zero in the full one), so they agree to rounding: 1e-12 relative
-//! to the norm is a few hundred ulps of the largest terms.
+//! `kernels-g4-plain` has no drag, contact or rotational inertia in its code; on a model that
+//! has none of them it must give the full set's results. The two are different optimised
+//! programs of the same expressions (the absent terms' coefficients are zero in the full
+//! one), so they agree to rounding: 1e-12 relative to the norm is a few hundred ulps of the
+//! largest terms.
 
 use hairhandle::model::{HairType, StrandModel};
-use hairhandle::solver::{find_generated, generated, required_terms, solver_for, solver_for_needs, SolverKind};
+use hairhandle::solver::{find_kernels, generated_with, kernel_sets, required_terms, solver_for, solver_for_needs, SolverKind};
+use hairhandle::solver::KernelSet;
 use nalgebra::DMatrix;
 
 fn hanging(n: usize) -> StrandModel {
     let mut m = StrandModel::uniform(HairType::H1, 0.1, n);
     m.nu = 0.0; // no drag; gravity and internal damping stay
     m
+}
+
+fn by_name(name: &str) -> &'static KernelSet {
+    kernel_sets().iter().copied().find(|k| k.key.name() == name).expect(name)
 }
 
 fn rel(a: &[f64], b: &[f64]) -> f64 {
@@ -24,9 +29,8 @@ fn rel(a: &[f64], b: &[f64]) -> f64 {
 #[test]
 fn reduced_matches_full_on_its_scene() {
     let model = hanging(10);
-    let by_name = |name: &str| generated().iter().find(|e| e.spec.name() == name).expect(name);
-    let mut reduced = (by_name("n10-g4-uniform-gravity+damping").make)(model.clone());
-    let mut full = (by_name("n10-g4-uniform-full").make)(model.clone());
+    let mut reduced = generated_with(by_name("kernels-g4-plain"), &model, false).unwrap();
+    let mut full = generated_with(by_name("kernels-g4-drag+rotinertia+contact"), &model, false).unwrap();
     let d = model.dofs();
     for trial in 0..5 {
         let y: Vec<f64> = (0..2 * d).map(|i| 40.0 * ((i * 7 + trial) as f64 * 0.61).sin()).collect();
@@ -53,27 +57,29 @@ fn reduced_matches_full_on_its_scene() {
 #[test]
 fn selection_picks_the_cheapest_cover() {
     let model = hanging(10);
-    // Without a contact the reduced solver covers the model.
-    let e = find_generated(&model, required_terms(&model, false)).unwrap();
-    assert_eq!(e.spec.name(), "n10-g4-uniform-gravity+damping");
-    assert_eq!(solver_for_needs(&model, SolverKind::Generated, false).unwrap().name(), "generated n10-g4-uniform-gravity+damping");
-    // A contact needs the full solver; drag the next cheapest cover.
-    assert_eq!(solver_for(&model, SolverKind::Generated).unwrap().name(), "generated n10-g4-uniform-full");
+    // Without a contact the plain set covers the model.
+    let k = find_kernels(&model, required_terms(&model, false)).unwrap();
+    assert_eq!(k.key.name(), "kernels-g4-plain");
+    assert_eq!(
+        solver_for_needs(&model, SolverKind::Generated, false).unwrap().name(),
+        "generated n10-g4-uniform-gravity+damping (kernels-g4-plain)"
+    );
+    // A contact needs the full set; drag the next cheapest cover.
+    assert!(solver_for(&model, SolverKind::Generated).unwrap().name().ends_with("(kernels-g4-drag+rotinertia+contact)"));
     let mut dragged = model.clone();
     dragged.nu = 1e-5;
-    assert_eq!(
-        solver_for_needs(&dragged, SolverKind::Generated, false).unwrap().name(),
-        "generated n10-g4-uniform-gravity+drag+damping"
-    );
+    assert!(solver_for_needs(&dragged, SolverKind::Generated, false).unwrap().name().ends_with("(kernels-g4-drag)"));
     dragged.rho_i = 1e-13;
-    assert_eq!(solver_for_needs(&dragged, SolverKind::Generated, false).unwrap().name(), "generated n10-g4-uniform-full");
+    assert!(solver_for_needs(&dragged, SolverKind::Generated, false)
+        .unwrap()
+        .name()
+        .ends_with("(kernels-g4-drag+rotinertia+contact)"));
     assert_eq!(solver_for(&model, SolverKind::Handwritten).unwrap().name(), "handwritten");
-    // The reduced solver has fewer operations per residual kernel.
-    let ops = |name: &str| {
-        let e = generated().iter().find(|e| e.spec.name() == name).unwrap();
-        e.ops.iter().find(|(k, _)| *k == "fwd").unwrap().1
-    };
-    assert!(ops("n10-g4-uniform-gravity+damping") < ops("n10-g4-uniform-full"));
+    // Each reduced set has fewer operations per residual kernel than the full one. (Between
+    // the two reduced sets the optimiser's Horner search decides: plain has 1513, drag 1425.)
+    let ops = |name: &str| by_name(name).ops.iter().find(|(k, _)| *k == "fwd").unwrap().1;
+    let full = ops("kernels-g4-drag+rotinertia+contact");
+    assert!(ops("kernels-g4-plain") < full && ops("kernels-g4-drag") < full);
 }
 
 #[test]
@@ -84,7 +90,7 @@ fn reduced_solver_refuses_a_contact() {
         .set_contact(Some(hairhandle::dynamics::PointForce { s: 0.05, force: nalgebra::Vector3::new(0.0, 0.0, 1e-3) }))
         .unwrap_err();
     assert!(err.to_string().contains("without the contact term"), "{err}");
-    assert!(err.solver.contains("n10-g4-uniform-gravity+damping"), "{}", err.solver);
+    assert!(err.solver.contains("kernels-g4-plain"), "{}", err.solver);
     // Clearing is always fine, and the solver still works.
     s.set_contact(None).unwrap();
     // A haptic strand refuses such a solver at construction, not at the first touch.

@@ -8,7 +8,7 @@
 use hairhandle::dynamics::{ContactUnsupported, PointForce, StrandDynamics};
 use hairhandle::haptics::{Command, CommandLog, DeviceInfo, RecordingDevice};
 use hairhandle::interaction::{
-    comb_session, make_dynamics, triple_buffer, CombSession, ContactCommand, ControlState,
+    comb_session, triple_buffer, CombSession, ContactCommand, ControlState,
     DynamicsFactory, HapticConfig, HapticLoop, Interaction, InteractionConfig, SimConfig, SimLoop,
     StrandFrame, StrokeSpeeds, WispConfig,
 };
@@ -138,7 +138,7 @@ fn faulty(after: Duration, stall: Option<Duration>) -> (DynamicsFactory, Event) 
     let e = event.clone();
     let factory: DynamicsFactory = Box::new(move |m: &StrandModel| {
         Ok(Box::new(Faulty {
-            inner: make_dynamics(m, SolverKind::Generated)?,
+            inner: hairhandle::solver::solver_for(m, SolverKind::Generated)?,
             contact: false,
             first_contact: None,
             after,

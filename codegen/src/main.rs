@@ -1,20 +1,18 @@
-//! `hairhandle-codegen`: derives Super-Helix solvers with Symbolica and writes them to
+//! `hairhandle-codegen`: derives Super-Helix kernel sets with Symbolica and writes them to
 //! `generated/`.
 //!
 //! ```text
-//! cargo run -p hairhandle-codegen --release -- --segments 24
-//! cargo run -p hairhandle-codegen --release -- --segments 10 --terms gravity,damping
-//! cargo run -p hairhandle-codegen --release -- --all          # everything the crate needs
-//! cargo run -p hairhandle-codegen --release -- --all --check  # exit 1 if anything differs
+//! cargo run -p hairhandle-codegen --release -- --all                 # every kernel set
+//! cargo run -p hairhandle-codegen --release -- --all --check         # exit 1 on any difference
+//! cargo run -p hairhandle-codegen --release -- --quadrature 6 --terms drag,contact
 //! ```
-//! Options: `--quadrature G` (default 4), `--lengths uniform|given`, `--terms full|none|a,b,..`
-//! (gravity, drag, contact, rest, rotinertia, damping), `--out DIR` (default: the workspace's
-//! `generated/`), `--stats FILE` (append a CSV line per solver: name, seconds, bytes, ops).
-//! Symbolica runs restricted without a licence key: one process at a time.
+//! Only what changes the derived equations is generated: the quadrature and the in-segment
+//! terms. Every segment count, lengths, gravity, rest curvature and damping are run-time data
+//! of the one recursion in `src/solver/recursion.rs`. Symbolica runs restricted without a
+//! licence key: one process at a time.
 
-use hairhandle_codegen::plan::{self, Layout};
-use hairhandle_codegen::spec::{Lengths, SolverSpec, Terms, DEFAULT_QUADRATURE};
-use std::path::PathBuf;
+use hairhandle_codegen::spec::{KernelKey, DEFAULT_QUADRATURE, SHIPPED_KERNELS};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -27,112 +25,219 @@ fn main() -> ExitCode {
     }
 }
 
+/// The command line, parsed.
+struct Args {
+    keys: Vec<KernelKey>,
+    check: bool,
+    /// Run by [`derive_in_child`]: report a difference in the exit code.
+    child: bool,
+    out: PathBuf,
+    stats: Option<PathBuf>,
+}
+
 fn run() -> Result<ExitCode, String> {
+    let Some(args) = parse()? else { return Ok(ExitCode::SUCCESS) };
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
+    let mut differs = false;
+    if let [key] = args.keys[..] {
+        differs = derive(&key, &args)?;
+        if args.child {
+            return Ok(ExitCode::from(if differs { CHILD_DIFFERS } else { 0 }));
+        }
+    } else {
+        // One process per kernel set, one after the other: Symbolica numbers symbols in the
+        // order a process creates them, and that order shapes the optimised code, so a set
+        // derived after another would come out different (equivalent, but not the same text).
+        for key in &args.keys {
+            differs |= derive_in_child(key, &args)?;
+        }
+    }
+    if args.check {
+        // A file in generated/ that no kernel set produces is drift too (e.g. a hand-made copy).
+        for stray in strays(&args.out, &args.keys)? {
+            eprintln!("{stray:<36} not produced by any kernel set: DIFFERS");
+            differs = true;
+        }
+    }
+    Ok(if args.check && differs { ExitCode::FAILURE } else { ExitCode::SUCCESS })
+}
+
+/// Derives `key` in this process; returns whether its file differs from the derivation.
+fn derive(key: &KernelKey, args: &Args) -> Result<bool, String> {
+    let t0 = std::time::Instant::now();
+    let g = hairhandle_codegen::generate(key)?;
+    let secs = t0.elapsed().as_secs_f64();
+    let path = args.out.join(key.file_name());
+    let same = std::fs::read_to_string(&path).ok().as_deref() == Some(g.source.as_str());
+    let ops: usize = g.stats.iter().map(|k| k.ops.total()).sum();
+    eprintln!(
+        "{:<36} {:>7.2} s  {:>8} bytes  {:>6} ops in {} kernels  {}",
+        key.name(),
+        secs,
+        g.source.len(),
+        ops,
+        g.stats.len(),
+        if same { "unchanged" } else if args.check { "DIFFERS" } else { "written" }
+    );
+    if let Some(file) = &args.stats {
+        append_stats(file, key, secs, &g)?;
+    }
+    if !same && !args.check {
+        std::fs::write(&path, &g.source).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    Ok(!same)
+}
+
+/// Exit code of a `--child` run whose file differs (written unless `--check`).
+const CHILD_DIFFERS: u8 = 10;
+
+/// Derives `key` in a child process of this program (see [`run`]); returns whether it differs.
+fn derive_in_child(key: &KernelKey, args: &Args) -> Result<bool, String> {
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find this program: {e}"))?;
+    let mut cmd = std::process::Command::new(exe);
+    cmd.arg("--child").arg("--quadrature").arg(key.quadrature.to_string()).arg("--terms").arg(terms_arg(key));
+    cmd.arg("--out").arg(&args.out);
+    if args.check {
+        cmd.arg("--check");
+    }
+    if let Some(file) = &args.stats {
+        cmd.arg("--stats").arg(file);
+    }
+    let status = cmd.status().map_err(|e| format!("cannot run the generator for {key}: {e}"))?;
+    match status.code() {
+        Some(0) => Ok(false),
+        Some(c) if c == i32::from(CHILD_DIFFERS) => Ok(true),
+        _ => Err(format!("deriving {key} failed ({status})")),
+    }
+}
+
+/// The `--terms` value that selects `key`.
+fn terms_arg(key: &KernelKey) -> String {
+    let t: Vec<&str> = [(key.drag, "drag"), (key.rot_inertia, "rotinertia"), (key.contact, "contact")]
+        .iter()
+        .filter(|(on, _)| *on)
+        .map(|(_, n)| *n)
+        .collect();
+    if t.is_empty() {
+        "none".into()
+    } else {
+        t.join(",")
+    }
+}
+
+fn parse() -> Result<Option<Args>, String> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    let mut segments: Vec<usize> = Vec::new();
     let mut quadrature = DEFAULT_QUADRATURE;
-    let mut lengths = Lengths::Uniform;
-    let mut terms = Terms::FULL;
-    let mut all = false;
-    let mut check = false;
+    let mut terms: Option<String> = None;
+    let (mut all, mut check, mut child) = (false, false, false);
     let mut out = root.join("generated");
-    let mut stats: Option<PathBuf> = None;
+    let mut stats = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut value = || args.next().ok_or_else(|| format!("{a} needs a value"));
         match a.as_str() {
-            "--segments" => {
-                for s in value()?.split(',') {
-                    segments.push(s.trim().parse().map_err(|_| format!("bad segment count `{s}`"))?);
-                }
+            "--quadrature" => {
+                let v = value()?;
+                quadrature = v.parse().map_err(|_| format!("--quadrature: `{v}` is not a whole number"))?;
             }
-            "--quadrature" => quadrature = value()?.parse().map_err(|_| "bad --quadrature")?,
-            "--lengths" => {
-                lengths = match value()?.as_str() {
-                    "uniform" => Lengths::Uniform,
-                    "given" => Lengths::Given,
-                    other => return Err(format!("--lengths must be uniform or given, not `{other}`")),
-                }
-            }
-            "--terms" => terms = Terms::parse(&value()?)?,
+            "--terms" => terms = Some(value()?),
             "--all" => all = true,
             "--check" => check = true,
+            "--child" => child = true,
             "--out" => out = PathBuf::from(value()?),
             "--stats" => stats = Some(PathBuf::from(value()?)),
+            "--segments" | "--lengths" => {
+                return Err(format!(
+                    "{a} is no longer a generation option: every segment count and any lengths run \
+                     with the generic recursion; generate kernel sets with --quadrature/--terms or --all"
+                ))
+            }
             "-h" | "--help" => {
-                println!("{}", HELP);
-                return Ok(ExitCode::SUCCESS);
+                println!("{HELP}");
+                return Ok(None);
             }
             other => return Err(format!("unknown argument `{other}` (see --help)")),
         }
     }
-    let mut specs: Vec<SolverSpec> = segments
-        .iter()
-        .map(|&n| SolverSpec { segments: n, quadrature, lengths, terms })
-        .collect();
+    let mut keys = Vec::new();
+    if let Some(t) = &terms {
+        keys.push(key_of(quadrature, t)?);
+    }
     if all {
-        specs.extend(plan::needed(&Layout::at(&root))?.into_iter().map(|n| n.spec));
+        keys.extend(SHIPPED_KERNELS);
+        keys.extend(present(&out)?);
     }
-    specs.sort();
-    specs.dedup();
-    if specs.is_empty() {
-        return Err("nothing to do: give --segments N or --all (see --help)".into());
+    keys.sort();
+    keys.dedup();
+    if keys.is_empty() {
+        return Err("nothing to do: give --terms LIST (with --quadrature G) or --all (see --help)".into());
     }
-    for s in &specs {
-        s.validate()?;
-    }
-    std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
-    let mut differs = false;
-    for spec in &specs {
-        let t0 = std::time::Instant::now();
-        let g = hairhandle_codegen::generate(spec)?;
-        let secs = t0.elapsed().as_secs_f64();
-        let path = out.join(spec.file_name());
-        let kpath = out.join(spec.kernel_file());
-        let same = std::fs::read_to_string(&path).ok().as_deref() == Some(g.source.as_str())
-            && std::fs::read_to_string(&kpath).ok().as_deref() == Some(g.kernels.as_str());
-        let ops: usize = g.stats.kernels.iter().map(|k| k.ops.total()).sum();
-        eprintln!(
-            "{:<34} {:>7.2} s  {:>8} bytes  {:>6} ops in {} kernels  {}",
-            spec.name(),
-            secs,
-            g.source.len() + g.kernels.len(),
-            ops,
-            g.stats.kernels.len(),
-            if same { "unchanged" } else if check { "DIFFERS" } else { "written" }
-        );
-        if let Some(file) = &stats {
-            use std::io::Write;
-            let mut f = std::fs::OpenOptions::new()
-                .create(true)
-                .append(true)
-                .open(file)
-                .map_err(|e| e.to_string())?;
-            let per: Vec<String> = g.stats.kernels.iter().map(|k| format!("{}={}", k.name, k.ops.total())).collect();
-            writeln!(f, "{},{secs:.3},{},{},{ops},{}", spec.name(), g.source.len(), g.kernels.len(), per.join(" ")).map_err(|e| e.to_string())?;
-        }
-        if !same {
-            differs = true;
-            if !check {
-                std::fs::write(&path, &g.source).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-                std::fs::write(&kpath, &g.kernels).map_err(|e| format!("cannot write {}: {e}", kpath.display()))?;
-            }
-        }
-    }
-    Ok(if check && differs { ExitCode::FAILURE } else { ExitCode::SUCCESS })
+    Ok(Some(Args { keys, check, child, out, stats }))
 }
 
-const HELP: &str = "hairhandle-codegen: derive Super-Helix solvers with Symbolica into generated/
+/// The kernel key for `--quadrature G --terms LIST`.
+fn key_of(quadrature: usize, terms: &str) -> Result<KernelKey, String> {
+    let mut key = KernelKey { quadrature, drag: false, rot_inertia: false, contact: false };
+    for t in terms.split([',', '+']).map(str::trim).filter(|t| !t.is_empty()) {
+        match t {
+            "drag" => key.drag = true,
+            "rotinertia" => key.rot_inertia = true,
+            "contact" => key.contact = true,
+            "full" => (key.drag, key.rot_inertia, key.contact) = (true, true, true),
+            "none" => {}
+            "gravity" | "rest" | "damping" => {
+                return Err(format!("--terms: `{t}` is a run-time term of the recursion, not generated"))
+            }
+            _ => return Err(format!("--terms: unknown term `{t}` (drag, rotinertia, contact, full, none)")),
+        }
+    }
+    // Validates the quadrature range.
+    KernelKey::parse(&key.name())
+}
 
-  --segments N[,M..]   segment counts to generate (full-feature unless --terms)
-  --quadrature G       Gauss points per segment (default 4)
-  --lengths KIND       uniform (default) or given (per-segment run-time lengths)
-  --terms LIST         full (default), none, or a comma list of
-                       gravity, drag, contact, rest, rotinertia, damping
-  --all                every solver the crate needs (generated/solvers.toml, scenes, files)
-  --check              do not write; exit 1 if a file would change
+/// Kernel sets whose files are already in `dir` (so that a user's extra set is kept fresh).
+fn present(dir: &Path) -> Result<Vec<KernelKey>, String> {
+    Ok(rust_files(dir)?.iter().filter_map(|f| KernelKey::parse(f.trim_end_matches(".rs")).ok()).collect())
+}
+
+/// `.rs` files in `dir` that none of `keys` writes.
+fn strays(dir: &Path, keys: &[KernelKey]) -> Result<Vec<String>, String> {
+    let made: Vec<String> = keys.iter().map(KernelKey::file_name).collect();
+    Ok(rust_files(dir)?.into_iter().filter(|f| !made.contains(f)).collect())
+}
+
+fn rust_files(dir: &Path) -> Result<Vec<String>, String> {
+    let rd = std::fs::read_dir(dir).map_err(|e| format!("cannot read {}: {e}", dir.display()))?;
+    let mut files = Vec::new();
+    for entry in rd {
+        let name = entry.map_err(|e| e.to_string())?.file_name().to_string_lossy().into_owned();
+        if name.ends_with(".rs") {
+            files.push(name);
+        }
+    }
+    files.sort();
+    Ok(files)
+}
+
+fn append_stats(file: &Path, key: &KernelKey, secs: f64, g: &hairhandle_codegen::Generated) -> Result<(), String> {
+    use std::io::Write;
+    let mut f = std::fs::OpenOptions::new().create(true).append(true).open(file).map_err(|e| e.to_string())?;
+    let ops: usize = g.stats.iter().map(|k| k.ops.total()).sum();
+    let per: Vec<String> = g.stats.iter().map(|k| format!("{}={}", k.name, k.ops.total())).collect();
+    writeln!(f, "{},{secs:.3},{},{ops},{}", key.name(), g.source.len(), per.join(" ")).map_err(|e| e.to_string())
+}
+
+const HELP: &str = "hairhandle-codegen: derive Super-Helix kernel sets with Symbolica into generated/
+
+  --terms LIST         in-segment terms of one kernel set: none, full, or a comma list of
+                       drag, rotinertia, contact
+  --quadrature G       Gauss points per segment of that set (default 4)
+  --all                the shipped kernel sets and every set already in the output folder
+  --check              do not write; exit 1 if a file would change or a stray file is there
   --out DIR            output folder (default: the workspace's generated/)
-  --stats FILE         append one CSV line per solver (name, seconds, bytes, ops, per kernel)
+  --stats FILE         append one CSV line per kernel set (name, seconds, bytes, ops, per kernel)
 
-Symbolica runs without a licence key in restricted mode (one thread, one process at a
-time); regenerating needs a Symbolica licence unless for personal hobbyist use.";
+Segment counts, lengths, gravity, rest curvature and damping need no generation: they are
+run-time data of the recursion. Symbolica runs without a licence key in restricted mode (one
+thread, one process at a time); regenerating needs a Symbolica licence unless for personal
+hobbyist use.";

@@ -9,7 +9,8 @@
 use super::coupling::{CoupledStrand, CouplingConfig, StrandError, StrandShape, ToolSegment};
 use super::messages::{ContactCommand, SimCounters, SimFault, StrandFrame};
 use super::triple_buffer::{Publisher, Subscriber};
-use super::wisp::{make_dynamics, settle, WispConfig};
+use super::wisp::{settle, WispConfig};
+use crate::solver::solver_for;
 use crate::dynamics::StrandDynamics;
 use crate::haptics::HapticCoefficients;
 use crate::model::{HairType, StrandModel};
@@ -76,7 +77,7 @@ pub enum SimError {
     },
 }
 
-/// Makes the equations of one strand (the default uses [`make_dynamics`]; tests inject
+/// Makes the equations of one strand (the default uses [`solver_for`]; tests inject
 /// failing or stalling ones).
 pub type DynamicsFactory =
     Box<dyn Fn(&StrandModel) -> Result<Box<dyn StrandDynamics>, SolverError> + Send>;
@@ -131,7 +132,7 @@ impl SimLoop {
         let kind = config.solver;
         Self::with_factory(
             config,
-            Box::new(move |m| make_dynamics(m, kind)),
+            Box::new(move |m| solver_for(m, kind)),
             commands,
             outputs,
             published_at,

@@ -1,10 +1,8 @@
 //! The wisp being combed: a row of identical strands, their models per hair type, their rest
 //! equilibrium, and the one place that picks the solver implementation.
 
-use crate::dynamics::StrandDynamics;
 use crate::model::{HairType, StrandModel};
 use crate::scene::{rest_curvature, root_frame, RestShape};
-use crate::solver::{solver_for, SolverError, SolverKind};
 use crate::statics::{equilibrium, StaticsError};
 use nalgebra::Vector3;
 
@@ -126,20 +124,6 @@ pub fn settle(model: &StrandModel) -> Result<Vec<f64>, StaticsError> {
     // Load stepping in 4 steps converges for the default wisp (alpha = w L^3 / EI ~ 10); the
     // tolerance is relative to the elastic force scale EI (N m^2 -> generalized forces).
     equilibrium(model, &model.rest, 4, 1e-10 * model.ei)
-}
-
-/// The solver for `model`: the generated one for its specification, else the hand-written
-/// reference (this is the one switch between them).
-pub fn make_dynamics(
-    model: &StrandModel,
-    kind: SolverKind,
-) -> Result<Box<dyn StrandDynamics>, SolverError> {
-    match solver_for(model, kind) {
-        Err(SolverError::NotGenerated { .. }) if kind == SolverKind::Generated => {
-            solver_for(model, SolverKind::Handwritten)
-        }
-        other => other,
-    }
 }
 
 #[cfg(test)]

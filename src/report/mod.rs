@@ -23,7 +23,7 @@ pub mod table;
 pub mod work_precision;
 
 use crate::model::StrandModel;
-use crate::solver::{find_generated, required_terms, SolverError, SolverKind};
+use crate::solver::{find_kernels, required_terms, SolverError, SolverKind};
 use clap::Subcommand;
 use std::path::PathBuf;
 
@@ -121,7 +121,7 @@ fn command_line() -> String {
 /// The equations a report uses by default: generated when a compiled-in solver covers
 /// `model`, else hand-written.
 pub fn preferred_equations(model: &StrandModel, contact: bool) -> SolverKind {
-    if model.validate().is_ok() && find_generated(model, required_terms(model, contact)).is_some() {
+    if model.validate().is_ok() && find_kernels(model, required_terms(model, contact)).is_some() {
         SolverKind::Generated
     } else {
         SolverKind::Handwritten
@@ -133,7 +133,7 @@ pub fn preferred_equations(model: &StrandModel, contact: bool) -> SolverKind {
 pub(crate) fn solver_error_kind(e: &SolverError) -> &'static str {
     match e {
         SolverError::Model(_) => "Model",
-        SolverError::NotGenerated { .. } => "Unavailable",
+        SolverError::NotGenerated { .. } | SolverError::Mismatch { .. } => "Unavailable",
     }
 }
 

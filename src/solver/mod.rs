@@ -1,27 +1,81 @@
-//! Solver selection: the generated solvers (one per committed specification) and the
-//! hand-written reference, behind the one [`StrandDynamics`] trait.
+//! Solver selection: the generated recursion over a kernel set and the hand-written
+//! reference, behind the one [`StrandDynamics`] trait.
 //!
-//! [`solver_for`] picks, for a [`StrandModel`], the cheapest generated solver whose terms cover
-//! what the model uses (gravity if `g != 0`, drag if `nu > 0`, rest curvature if any rest value
-//! is non-zero, rotational inertia if `rhoI > 0`, internal damping if `gamma > 0`, and the
-//! contact term unless the caller says it never sets a contact). A model with no committed
-//! solver gets [`SolverError::NotGenerated`], whose message is the command that generates one.
+//! Only per-segment kernels are generated (`generated/kernels_*.rs`, one set per
+//! [`KernelKey`]: quadrature and the in-segment terms drag, rotational inertia and contact).
+//! The recursion over segments ([`recursion`]) is plain Rust and serves every segment count,
+//! any lengths, and the run-time terms gravity, rest curvature and damping.
 //!
-//! The generated code lives in `generated/` (committed, `@generated` by `hairhandle-codegen`);
-//! `build.rs` checks it against its inputs and writes the registry included below.
+//! [`solver_for_needs`] is the one place that picks the equations for a model: the cheapest
+//! compiled kernel set whose terms cover what the model uses (drag if `nu > 0`, rotational
+//! inertia if `rhoI > 0`, and the contact term unless the caller says it never sets a
+//! contact). A model whose quadrature or terms no compiled set covers gets
+//! [`SolverError::NotGenerated`], whose message is the command that generates the set; there is
+//! no silent fallback, and every solver names its equations ([`StrandDynamics::name`]).
 
 pub mod ffamily;
+mod recursion;
 pub use hairhandle_spec::spec;
 
 use crate::dynamics::{Handwritten, StrandDynamics};
 use crate::model::{ModelError, StrandModel};
-use spec::{Lengths, SolverSpec, Terms};
+use recursion::Recursion;
+use spec::{KernelKey, Lengths, SolverSpec, Terms};
 use std::fmt;
 use std::str::FromStr;
 
-// The registry written by build.rs: `mod` items for every generated solver (declared
-// `#[rustfmt::skip]`) and `GENERATED: &[Entry]`.
-include!(concat!(env!("OUT_DIR"), "/solvers.rs"));
+// The registry written by build.rs: one `#[rustfmt::skip] mod` per kernel file in
+// `generated/` and `KERNEL_SETS: &[&KernelSet]`.
+include!(concat!(env!("OUT_DIR"), "/kernel_sets.rs"));
+
+/// A forward-type kernel: input, output.
+pub type Kernel = fn(&[f64], &mut [f64]);
+
+/// One generated kernel set: its key, its layout and its kernels (emitted by
+/// `hairhandle-codegen` as the `SET` constant of its file). Every kernel takes slices of the
+/// exact lengths its file states; a wrong length panics in the kernel's conversion.
+#[derive(Clone, Copy)]
+pub struct KernelSet {
+    /// What the set is specialised for.
+    pub key: KernelKey,
+    /// Width of the forward state (12, or 15 with the contact force).
+    pub state: usize,
+    /// Constants per Gauss node (local arclength, rhoA w, then nu w, rhoI w as present).
+    pub node: usize,
+    /// Operations per call of each kernel (additions + multiplications + others).
+    pub ops: &'static [(&'static str, usize)],
+    /// Forward kernel: own loads of a segment and its end state.
+    pub fwd: Kernel,
+    /// Forward kernel at rest (accelerations only, for the mass matrix).
+    pub fwd_acc: Kernel,
+    /// Forward kernel along the segment's own coordinates (4 directions), given `cj`.
+    pub fwd_dk: fn(&[f64], f64, &mut [f64]),
+    /// Forward kernel's tangent along 4 directions of its start state.
+    pub fwd_jvp: fn(&[f64], &[f64], &mut [f64]),
+    /// Backward kernel: generalized forces and the load passed to the previous segment.
+    pub bwd: Kernel,
+    /// Backward kernel along the segment's own curvatures.
+    pub bwd_dk: Kernel,
+    /// Placement at a local arclength: `P`, `E`, `dP/dk`, generators.
+    pub place: Kernel,
+    /// The contact kernels, in sets with the contact term.
+    pub contact: Option<ContactKernels>,
+}
+
+/// The kernels of a point contact force.
+#[derive(Clone, Copy)]
+pub struct ContactKernels {
+    /// Own loads of the contact force.
+    pub eval: Kernel,
+    /// Their derivatives along the segment's curvatures.
+    pub dk: Kernel,
+}
+
+impl fmt::Debug for KernelSet {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("KernelSet").field("key", &self.key.name()).field("ops", &self.ops).finish()
+    }
+}
 
 /// Which implementation of the strand equations to use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -53,50 +107,41 @@ impl fmt::Display for SolverKind {
     }
 }
 
-/// One generated solver compiled into the crate.
-#[derive(Clone, Copy)]
-pub struct Entry {
-    /// Its specification.
-    pub spec: SolverSpec,
-    /// Operation counts of its kernels, as in its file header.
-    pub ops: &'static [(&'static str, usize)],
-    /// Constructor.
-    pub make: fn(StrandModel) -> Box<dyn StrandDynamics>,
-}
-
-impl fmt::Debug for Entry {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_struct("Entry").field("spec", &self.spec.name()).field("ops", &self.ops).finish()
-    }
-}
-
 /// Why no solver could be made.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum SolverError {
     /// The model is invalid.
     #[error(transparent)]
     Model(#[from] ModelError),
-    /// No generated solver covers the model.
+    /// No compiled kernel set covers the model's quadrature and terms.
     #[error(
-        "no generated solver for {wanted} (the model needs terms: {needs}); generate it with\n    {command}\nthen rebuild (or run with --solver handwritten). Compiled in for N = {segments}: {available}"
+        "no generated kernel set {wanted} (the model needs terms: {needs}); generate it with\n    {command}\nthen rebuild (or run with --solver handwritten). Compiled in: {available}"
     )]
     NotGenerated {
-        /// The specification that would serve the model.
+        /// The kernel set that would serve the model.
         wanted: String,
         /// The terms the model needs.
         needs: String,
         /// The regeneration command.
         command: String,
-        /// The segment count asked for.
-        segments: usize,
-        /// Solvers compiled in for that segment count (or "none").
+        /// Kernel sets compiled in (or "none").
         available: String,
+    },
+    /// A kernel set asked for by name does not fit the model.
+    #[error("kernel set {set} does not serve a model with {quadrature} Gauss points and terms {needs}")]
+    Mismatch {
+        /// The kernel set.
+        set: String,
+        /// The model's quadrature.
+        quadrature: usize,
+        /// The terms the model needs.
+        needs: String,
     },
 }
 
-/// Every generated solver compiled into the crate.
-pub fn generated() -> &'static [Entry] {
-    GENERATED
+/// Every kernel set compiled into the crate.
+pub fn kernel_sets() -> &'static [&'static KernelSet] {
+    KERNEL_SETS
 }
 
 /// The terms `model` uses; `contact` adds the contact term.
@@ -116,18 +161,14 @@ pub fn is_uniform(model: &StrandModel) -> bool {
     model.lengths.windows(2).all(|w| w[0] == w[1])
 }
 
-/// The cheapest generated solver for `model` whose terms cover `needs`, if compiled in.
-pub fn find_generated(model: &StrandModel, needs: Terms) -> Option<&'static Entry> {
-    let uniform = is_uniform(model);
-    GENERATED
+/// The cheapest compiled kernel set with the model's quadrature whose terms cover `needs`
+/// (fewest in-segment terms: a set computes its terms even when their coefficient is zero).
+pub fn find_kernels(model: &StrandModel, needs: Terms) -> Option<&'static KernelSet> {
+    KERNEL_SETS
         .iter()
-        .filter(|e| {
-            e.spec.segments == model.segments()
-                && e.spec.quadrature == model.quadrature
-                && (e.spec.lengths == Lengths::Given || uniform)
-                && e.spec.terms.covers(&needs)
-        })
-        .min_by_key(|e| (e.spec.terms.count(), e.spec.lengths == Lengths::Given))
+        .copied()
+        .filter(|k| k.key.quadrature == model.quadrature && k.key.covers(&needs))
+        .min_by_key(|k| (k.key.terms().count(), k.key))
 }
 
 /// A solver for `model` that also supports a contact force (see [`solver_for_needs`]).
@@ -135,10 +176,10 @@ pub fn solver_for(model: &StrandModel, kind: SolverKind) -> Result<Box<dyn Stran
     solver_for_needs(model, kind, true)
 }
 
-/// A solver for `model`: the hand-written one, or the cheapest generated solver that covers
-/// the model's terms (`contact`: whether [`StrandDynamics::set_contact`] will be called with a
-/// force; a solver generated without the contact term refuses one with
-/// [`crate::dynamics::ContactUnsupported`]).
+/// A solver for `model`: the hand-written one, or the generated recursion over the cheapest
+/// kernel set that covers the model's terms (`contact`: whether
+/// [`StrandDynamics::set_contact`] will be called with a force; a solver without the contact
+/// term refuses one with [`crate::dynamics::ContactUnsupported`]).
 pub fn solver_for_needs(
     model: &StrandModel,
     kind: SolverKind,
@@ -149,26 +190,44 @@ pub fn solver_for_needs(
         SolverKind::Handwritten => Ok(Box::new(Handwritten::new(model.clone()))),
         SolverKind::Generated => {
             let needs = required_terms(model, contact);
-            match find_generated(model, needs) {
-                Some(e) => Ok((e.make)(model.clone())),
+            match find_kernels(model, needs) {
+                Some(set) => generated_with(set, model, contact),
                 None => Err(not_generated(model, needs)),
             }
         }
     }
 }
 
-fn not_generated(model: &StrandModel, needs: Terms) -> SolverError {
+/// The generated solver of `model` over the kernel set `set`, bypassing the choice of the
+/// cheapest set (for comparisons of sets; `contact` as in [`solver_for_needs`]).
+pub fn generated_with(
+    set: &'static KernelSet,
+    model: &StrandModel,
+    contact: bool,
+) -> Result<Box<dyn StrandDynamics>, SolverError> {
+    model.validate()?;
+    let needs = required_terms(model, contact);
+    if set.key.quadrature != model.quadrature || !set.key.covers(&needs) {
+        return Err(SolverError::Mismatch { set: set.key.name(), quadrature: model.quadrature, needs: needs.label() });
+    }
+    let terms = Terms { drag: set.key.drag, rot_inertia: set.key.rot_inertia, contact: set.key.contact, ..needs };
     let lengths = if is_uniform(model) { Lengths::Uniform } else { Lengths::Given };
-    // Suggest the full-feature solver: it serves every model of that size.
-    let wanted =
-        SolverSpec { segments: model.segments(), quadrature: model.quadrature, lengths, terms: Terms::FULL };
-    let available: Vec<String> =
-        GENERATED.iter().filter(|e| e.spec.segments == model.segments()).map(|e| e.spec.name()).collect();
+    let spec = SolverSpec { segments: model.segments(), quadrature: model.quadrature, lengths, terms };
+    Ok(Box::new(Recursion::new(set, spec, model.clone())))
+}
+
+fn not_generated(model: &StrandModel, needs: Terms) -> SolverError {
+    let wanted = KernelKey {
+        quadrature: model.quadrature,
+        drag: needs.drag,
+        rot_inertia: needs.rot_inertia,
+        contact: needs.contact,
+    };
+    let available: Vec<String> = KERNEL_SETS.iter().map(|k| k.key.name()).collect();
     SolverError::NotGenerated {
         wanted: wanted.name(),
         needs: needs.label(),
         command: wanted.regenerate_command(),
-        segments: model.segments(),
         available: if available.is_empty() { "none".into() } else { available.join(", ") },
     }
 }

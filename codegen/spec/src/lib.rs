@@ -1,12 +1,8 @@
-//! What a generated hairhandle solver is, and which ones a build needs, in `std` only.
+//! What a hairhandle solver and a generated kernel set are, in `std` only.
 //!
-//! Shared by the code generator (`hairhandle-codegen`, which needs Symbolica), the root
-//! crate's `build.rs` (which must decide without Symbolica whether the committed solvers in
-//! `generated/` are usable) and the root crate itself (solver selection by specification).
-//!
-//! - [`spec`]: a solver specification, its canonical name, the hash of its inputs and its
-//!   regeneration command.
-//! - [`plan`]: the needed solvers and whether the committed files serve them.
+//! Shared by the code generator (`hairhandle-codegen`, which needs Symbolica) and the root
+//! crate (solver selection and naming). [`spec::SolverSpec`] describes one solver instance
+//! (segment count, quadrature, lengths, terms); [`spec::KernelKey`] the per-segment kernel set
+//! it calls, the only thing that is generated.
 
-pub mod plan;
 pub mod spec;

@@ -1,10 +1,10 @@
-//! Solver specifications: what a generated solver is for, its canonical name, the hash of its
-//! inputs and the command that regenerates it.
+//! Solver specifications and kernel keys: what a solver instance is for (segment count,
+//! quadrature, lengths, terms) and what a generated kernel set is specialised for, their
+//! canonical names and the command that regenerates a kernel set.
 //!
-//! `std` only, so that deciding whether a committed solver is usable never needs Symbolica.
+//! `std` only: shared by the generator (which needs Symbolica) and the root crate.
 
 use std::fmt;
-use std::path::Path;
 
 /// Version of the code generator, written into every generated file (kept equal to the
 /// `hairhandle-codegen` package version; a test checks it).
@@ -160,29 +160,16 @@ impl SolverSpec {
         format!("{}.rs", self.module_name())
     }
 
-    /// What the per-segment kernels depend on: the quadrature and the terms that live inside
-    /// a segment (drag, rotational inertia, contact). Solvers with the same key share one
-    /// kernel file; gravity, rest curvature, damping, lengths and N live in the driver.
-    pub fn kernel_key(&self) -> String {
-        let t = &self.terms;
-        let mut parts = Vec::new();
-        for (on, name) in [(t.drag, "drag"), (t.rot_inertia, "rotinertia"), (t.contact, "contact")] {
-            if on {
-                parts.push(name);
-            }
+    /// The kernel set this solver's recursion calls: the quadrature and the terms that live
+    /// inside a segment (drag, rotational inertia, contact). Gravity, rest curvature, damping,
+    /// lengths and N are run-time data of the one generic recursion.
+    pub fn kernels(&self) -> KernelKey {
+        KernelKey {
+            quadrature: self.quadrature,
+            drag: self.terms.drag,
+            rot_inertia: self.terms.rot_inertia,
+            contact: self.terms.contact,
         }
-        let inner = if parts.is_empty() { "plain".to_string() } else { parts.join("+") };
-        format!("kernels-g{}-{inner}", self.quadrature)
-    }
-
-    /// Rust module name of the kernel file, e.g. `kernels_g4_drag_rotinertia_contact`.
-    pub fn kernel_module(&self) -> String {
-        self.kernel_key().replace(['-', '+'], "_")
-    }
-
-    /// File name of the kernel file inside `generated/`.
-    pub fn kernel_file(&self) -> String {
-        format!("{}.rs", self.kernel_module())
     }
 
     /// Parses a canonical name (the inverse of [`SolverSpec::name`]).
@@ -205,19 +192,9 @@ impl SolverSpec {
         Ok(spec)
     }
 
-    /// The command that (re)generates this solver into `generated/`.
+    /// The command that (re)generates the kernel set this solver needs into `generated/`.
     pub fn regenerate_command(&self) -> String {
-        let mut cmd = format!("cargo run -p hairhandle-codegen --release -- --segments {}", self.segments);
-        if self.quadrature != DEFAULT_QUADRATURE {
-            cmd += &format!(" --quadrature {}", self.quadrature);
-        }
-        if self.lengths == Lengths::Given {
-            cmd += " --lengths given";
-        }
-        if self.terms != Terms::FULL {
-            cmd += &format!(" --terms {}", self.terms.label().replace('+', ","));
-        }
-        cmd
+        self.kernels().regenerate_command()
     }
 }
 
@@ -227,70 +204,104 @@ impl fmt::Display for SolverSpec {
     }
 }
 
-/// 64-bit FNV-1a, enough to notice a changed input (not a security measure).
-pub fn fnv1a(bytes: &[u8], mut h: u64) -> u64 {
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
+/// What a generated kernel set is specialised for: everything that changes the derived
+/// per-segment equations. One file `generated/<module>.rs` per key serves every segment count.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct KernelKey {
+    /// Gauss-Legendre points per segment.
+    pub quadrature: usize,
+    /// Air drag.
+    pub drag: bool,
+    /// Cross-section rotational inertia.
+    pub rot_inertia: bool,
+    /// A point contact force.
+    pub contact: bool,
 }
 
-/// FNV-1a offset basis.
-pub const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+/// The kernel sets the crate ships (`--all` derives these and every other set in
+/// `generated/`): no in-segment term, drag only (hanging strands in air), and everything.
+pub const SHIPPED_KERNELS: [KernelKey; 3] = [
+    KernelKey { quadrature: DEFAULT_QUADRATURE, drag: false, rot_inertia: false, contact: false },
+    KernelKey { quadrature: DEFAULT_QUADRATURE, drag: true, rot_inertia: false, contact: false },
+    KernelKey { quadrature: DEFAULT_QUADRATURE, drag: true, rot_inertia: true, contact: true },
+];
 
-/// Files of `codegen/src` that do not influence the generated code (the command line and
-/// the build decision); every other `.rs` file there is an input of every solver.
-pub const NOT_INPUTS: [&str; 1] = ["main.rs"];
-
-/// The hash of everything a generated file depends on: the generator version, the
-/// artifact's name (a solver name or a kernel key) and the derivation sources
-/// (`codegen/src/*.{rs,tmpl}` except [`NOT_INPUTS`], and this file, which fixes names and
-/// layouts; line endings normalised). `codegen_src` is the `codegen/src` folder.
-pub fn input_hash(artifact: &str, codegen_src: &Path) -> Result<u64, String> {
-    let mut h = FNV_OFFSET;
-    h = fnv1a(b"hairhandle-codegen\0", h);
-    h = fnv1a(CODEGEN_VERSION.as_bytes(), h);
-    h = fnv1a(b"\0", h);
-    h = fnv1a(artifact.as_bytes(), h);
-    for (name, text) in derivation_sources(codegen_src)? {
-        h = fnv1a(b"\0", h);
-        h = fnv1a(name.as_bytes(), h);
-        h = fnv1a(b"\0", h);
-        h = fnv1a(text.replace("\r\n", "\n").as_bytes(), h);
-    }
-    Ok(h)
-}
-
-/// `(file name, contents)` of the derivation sources, sorted by name.
-pub fn derivation_sources(codegen_src: &Path) -> Result<Vec<(String, String)>, String> {
-    let rd = std::fs::read_dir(codegen_src)
-        .map_err(|e| format!("cannot read {}: {e}", codegen_src.display()))?;
-    let mut out = Vec::new();
-    for entry in rd {
-        let path = entry.map_err(|e| e.to_string())?.path();
-        let Some(name) = path.file_name().and_then(|n| n.to_str()).map(str::to_owned) else { continue };
-        let source = name.ends_with(".rs") || name.ends_with(".tmpl");
-        if !source || NOT_INPUTS.contains(&name.as_str()) {
-            continue;
+impl KernelKey {
+    /// Canonical name, e.g. `kernels-g4-plain` or `kernels-g4-drag+rotinertia+contact`.
+    pub fn name(&self) -> String {
+        let mut parts = Vec::new();
+        for (on, name) in [(self.drag, "drag"), (self.rot_inertia, "rotinertia"), (self.contact, "contact")] {
+            if on {
+                parts.push(name);
+            }
         }
-        let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        out.push((name, text));
+        let inner = if parts.is_empty() { "plain".to_string() } else { parts.join("+") };
+        format!("kernels-g{}-{inner}", self.quadrature)
     }
-    out.push(("spec.rs".into(), include_str!("spec.rs").to_owned()));
-    out.sort();
-    Ok(out)
+
+    /// Rust module name, e.g. `kernels_g4_drag_rotinertia_contact`.
+    pub fn module_name(&self) -> String {
+        self.name().replace(['-', '+'], "_")
+    }
+
+    /// File name inside `generated/`.
+    pub fn file_name(&self) -> String {
+        format!("{}.rs", self.module_name())
+    }
+
+    /// Parses a canonical name or a module name (the inverse of [`KernelKey::name`] and
+    /// [`KernelKey::module_name`]).
+    pub fn parse(name: &str) -> Result<Self, String> {
+        let bad = || format!("`{name}` is not a kernel set name like `kernels-g4-drag`");
+        let n = name.trim().replace('_', "-");
+        let rest = n.strip_prefix("kernels-g").ok_or_else(bad)?;
+        let (g, terms) = rest.split_once('-').ok_or_else(bad)?;
+        let quadrature: usize = g.parse().map_err(|_| bad())?;
+        if !(1..=8).contains(&quadrature) {
+            return Err(format!("quadrature = {quadrature} must be in 1..=8"));
+        }
+        let mut key = KernelKey { quadrature, drag: false, rot_inertia: false, contact: false };
+        if terms != "plain" {
+            for t in terms.split(['+', '-']) {
+                match t {
+                    "drag" => key.drag = true,
+                    "rotinertia" => key.rot_inertia = true,
+                    "contact" => key.contact = true,
+                    _ => return Err(bad()),
+                }
+            }
+        }
+        Ok(key)
+    }
+
+    /// The terms this set provides (the run-time terms of the recursion are not included).
+    pub fn terms(&self) -> Terms {
+        Terms { drag: self.drag, rot_inertia: self.rot_inertia, contact: self.contact, ..Terms::NONE }
+    }
+
+    /// Whether this set provides every in-segment term of `needs`.
+    pub fn covers(&self, needs: &Terms) -> bool {
+        (self.drag || !needs.drag) && (self.rot_inertia || !needs.rot_inertia) && (self.contact || !needs.contact)
+    }
+
+    /// The command that (re)generates this kernel set into `generated/`.
+    pub fn regenerate_command(&self) -> String {
+        let mut cmd = String::from("cargo run -p hairhandle-codegen --release --");
+        if self.quadrature != DEFAULT_QUADRATURE {
+            cmd += &format!(" --quadrature {}", self.quadrature);
+        }
+        let t: Vec<&str> = [(self.drag, "drag"), (self.rot_inertia, "rotinertia"), (self.contact, "contact")]
+            .iter()
+            .filter(|(on, _)| *on)
+            .map(|(_, n)| *n)
+            .collect();
+        cmd += &format!(" --terms {}", if t.is_empty() { "none".to_string() } else { t.join(",") });
+        cmd
+    }
 }
 
-/// The header line that carries the hash, as written into generated files.
-pub fn hash_line(hash: u64) -> String {
-    format!("// inputs-hash: {hash:016x}")
-}
-
-/// Reads the inputs hash from a generated file's header (first 40 lines), if any.
-pub fn read_hash(text: &str) -> Option<u64> {
-    text.lines()
-        .take(40)
-        .find_map(|l| l.trim().strip_prefix("// inputs-hash: "))
-        .and_then(|h| u64::from_str_radix(h.trim(), 16).ok())
+impl fmt::Display for KernelKey {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.name())
+    }
 }
