@@ -1,7 +1,7 @@
 //! Build script: compiles in every generated kernel set in `generated/`.
 //!
 //! It writes `OUT_DIR/kernel_sets.rs`, which `src/solver/mod.rs` includes: one `mod` per
-//! `generated/kernels_*.rs` file and the table `KERNEL_SETS` of their `SET` constants. It
+//! `generated/kernels_*.rs` file and the table `COMPILED` of their sets and recursions. It
 //! reads no scene and checks no hash: the committed code is used whenever it compiles, and
 //! CI checks that it is what the generator produces (`hairhandle-codegen --all --check`).
 
@@ -53,9 +53,11 @@ fn registry(files: &[(String, PathBuf)]) -> String {
     for (m, path) in files {
         s += &format!("#[rustfmt::skip]\n#[path = {:?}]\nmod {m};\n", path.display().to_string());
     }
-    s += "\n/// Every kernel set compiled into the crate.\nstatic KERNEL_SETS: &[&KernelSet] = &[";
+    s += "\n/// Every kernel set compiled into the crate, with the recursion over it.\nstatic COMPILED: &[Compiled] = &[\n";
     for (m, _) in files {
-        s += &format!("&{m}::SET, ");
+        s += &format!(
+            "    Compiled {{ set: &<{m}::Set as Kernels>::SET, make: recursion::make::<{m}::Set> }},\n"
+        );
     }
     s += "];\n";
     s

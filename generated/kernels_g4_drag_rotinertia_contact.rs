@@ -13544,20 +13544,24 @@ pub(crate) fn contact_dk(c: &[f64; 16], o: &mut [f64; 16]) {
 
 
 /// This kernel set, its layout and its kernels, for the generic recursion.
-pub(crate) const SET: crate::solver::KernelSet = crate::solver::KernelSet {
-    key: crate::solver::spec::KernelKey { quadrature: 4, drag: true, rot_inertia: true, contact: true },
-    state: 15,
-    node: 4,
-    ops: &[("fwd", 1905), ("fwd_acc", 741), ("fwd_dk", 10245), ("fwd_jvp", 2742), ("bwd", 187), ("bwd_dk", 667), ("place", 58), ("contact", 60), ("contact_dk", 170)],
-    fwd: |p, o| fwd(p.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
-    fwd_acc: |p, o| fwd_acc(p.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
-    fwd_dk: |p, cj, o| fwd_dk(p.try_into().expect("kernel layout"), &[cj], o.try_into().expect("kernel layout")),
-    fwd_jvp: |p, dp, o| fwd_jvp(p.try_into().expect("kernel layout"), dp.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
-    bwd: |b, o| bwd(b.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
-    bwd_dk: |b, o| bwd_dk(b.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
-    place: |x, o| place(x.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
-    contact: Some(crate::solver::ContactKernels {
-        eval: |c, o| contact(c.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
-        dk: |c, o| contact_dk(c.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
-    }),
-};
+pub(crate) struct Set;
+
+impl crate::solver::Kernels for Set {
+    const SET: crate::solver::KernelSet = crate::solver::KernelSet {
+        key: crate::solver::spec::KernelKey { quadrature: 4, drag: true, rot_inertia: true, contact: true },
+        state: 15,
+        node: 4,
+        ops: &[("fwd", 1905), ("fwd_acc", 741), ("fwd_dk", 10245), ("fwd_jvp", 2742), ("bwd", 187), ("bwd_dk", 667), ("place", 58), ("contact", 60), ("contact_dk", 170)],
+        fwd: |p, o| fwd(p.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
+        fwd_acc: |p, o| fwd_acc(p.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
+        fwd_dk: |p, cj, o| fwd_dk(p.try_into().expect("kernel layout"), &[cj], o.try_into().expect("kernel layout")),
+        fwd_jvp: |p, dp, o| fwd_jvp(p.try_into().expect("kernel layout"), dp.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
+        bwd: |b, o| bwd(b.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
+        bwd_dk: |b, o| bwd_dk(b.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
+        place: |x, o| place(x.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
+        contact: Some(crate::solver::ContactKernels {
+            eval: |c, o| contact(c.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
+            dk: |c, o| contact_dk(c.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
+        }),
+    };
+}

@@ -11379,17 +11379,21 @@ pub(crate) fn place(x: &[f64; 13], o: &mut [f64; 24]) {
 
 
 /// This kernel set, its layout and its kernels, for the generic recursion.
-pub(crate) const SET: crate::solver::KernelSet = crate::solver::KernelSet {
-    key: crate::solver::spec::KernelKey { quadrature: 4, drag: false, rot_inertia: false, contact: false },
-    state: 12,
-    node: 2,
-    ops: &[("fwd", 1513), ("fwd_acc", 586), ("fwd_dk", 8423), ("fwd_jvp", 2214), ("bwd", 187), ("bwd_dk", 667), ("place", 58)],
-    fwd: |p, o| fwd(p.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
-    fwd_acc: |p, o| fwd_acc(p.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
-    fwd_dk: |p, cj, o| fwd_dk(p.try_into().expect("kernel layout"), &[cj], o.try_into().expect("kernel layout")),
-    fwd_jvp: |p, dp, o| fwd_jvp(p.try_into().expect("kernel layout"), dp.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
-    bwd: |b, o| bwd(b.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
-    bwd_dk: |b, o| bwd_dk(b.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
-    place: |x, o| place(x.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
-    contact: None,
-};
+pub(crate) struct Set;
+
+impl crate::solver::Kernels for Set {
+    const SET: crate::solver::KernelSet = crate::solver::KernelSet {
+        key: crate::solver::spec::KernelKey { quadrature: 4, drag: false, rot_inertia: false, contact: false },
+        state: 12,
+        node: 2,
+        ops: &[("fwd", 1513), ("fwd_acc", 586), ("fwd_dk", 8423), ("fwd_jvp", 2214), ("bwd", 187), ("bwd_dk", 667), ("place", 58)],
+        fwd: |p, o| fwd(p.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
+        fwd_acc: |p, o| fwd_acc(p.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
+        fwd_dk: |p, cj, o| fwd_dk(p.try_into().expect("kernel layout"), &[cj], o.try_into().expect("kernel layout")),
+        fwd_jvp: |p, dp, o| fwd_jvp(p.try_into().expect("kernel layout"), dp.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
+        bwd: |b, o| bwd(b.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
+        bwd_dk: |b, o| bwd_dk(b.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
+        place: |x, o| place(x.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
+        contact: None,
+    };
+}

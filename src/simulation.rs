@@ -79,7 +79,7 @@ impl StrandRun {
         let dofs = self.dofs;
         let now = self.ida.state().t;
         // IDA would integrate backwards (unstable for a damped strand) or stop at once.
-        if !(t > now) {
+        if t.is_nan() || t <= now {
             return Err(IdaError::InvalidInput(format!("end time t = {t} s must be after the current time {now} s")));
         }
         let state = self.ida.solve_to(t)?;

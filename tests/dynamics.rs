@@ -173,9 +173,9 @@ fn rest_shape_without_gravity_is_an_equilibrium_helix() {
     let mut model = curly(5);
     model.gravity = Vector3::zeros();
     let mut solver = Handwritten::new(model.clone());
-    let y: Vec<f64> = model.rest.iter().copied().chain(vec![0.0; 10]).collect();
+    let y: Vec<f64> = model.rest.iter().copied().chain([0.0; 10]).collect();
     let mut res = vec![1.0; 20];
-    solver.residual(&y, &vec![0.0; 20], &mut res);
+    solver.residual(&y, &[0.0; 20], &mut res);
     assert!(res.iter().all(|r| r.abs() < 1e-25), "{res:?}");
     // And its centreline is one helix: constant curvature means equal chords.
     let chord = |s: f64| (centreline(&model, &model.rest, s + 0.01).0 - centreline(&model, &model.rest, s).0).norm();

@@ -234,7 +234,7 @@ struct Case {
 /// given lengths.
 fn cases() -> Vec<Case> {
     let mut v = Vec::new();
-    for &set in kernel_sets() {
+    for set in kernel_sets() {
         for n in [1, 2, 5, 13, 24] {
             for (lengths, runtime) in [(Lengths::Uniform, true), (Lengths::Given, false)] {
                 let terms = Terms { gravity: runtime, rest: runtime, damping: runtime, ..set.key.terms() };

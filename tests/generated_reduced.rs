@@ -18,7 +18,7 @@ fn hanging(n: usize) -> StrandModel {
 }
 
 fn by_name(name: &str) -> &'static KernelSet {
-    kernel_sets().iter().copied().find(|k| k.key.name() == name).expect(name)
+    kernel_sets().into_iter().find(|k| k.key.name() == name).expect(name)
 }
 
 fn rel(a: &[f64], b: &[f64]) -> f64 {

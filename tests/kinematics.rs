@@ -11,6 +11,8 @@ use nalgebra::Vector3;
 
 /// `(|W|, [A, B, C, A', B', C'])` at `z = |W|^2`, computed with mpmath at 50 digits (series
 /// with 60 terms for z < 50, closed form and numerical differentiation at 50 digits above).
+/// Kept at 20 digits as printed, so that the rounding to f64 is the compiler's.
+#[allow(clippy::excessive_precision)]
 const REFERENCE: [(f64, [f64; 6]); 7] = [
     (0.0, [1.0, 0.5, 1.6666666666666666667e-1, -1.6666666666666666667e-1, -4.1666666666666666667e-2, -8.3333333333333333333e-3]),
     (1e-12, [1.0, 0.5, 1.6666666666666666667e-1, -1.6666666666666666667e-1, -4.1666666666666666667e-2, -8.3333333333333333333e-3]),
@@ -106,9 +108,9 @@ fn segment_map_is_smooth_through_zero_curvature() {
     let m = segment_map(k0, k1, u);
     let c = u * u * u / 6.0;
     let expected = [u - c * k1 * k1, c * k0 * k1, -u * u / 2.0 * k1];
-    for i in 0..3 {
+    for (got, want) in m.p.0.iter().zip(expected) {
         // Both sides are rounded a few times: allow 4 ulps.
-        assert!((m.p.0[i] - expected[i]).abs() <= 4.0 * f64::EPSILON * expected[i].abs());
+        assert!((got - want).abs() <= 4.0 * f64::EPSILON * want.abs());
     }
     let zero = segment_map(0.0, 0.0, u);
     assert_eq!(zero.p.0, [u, 0.0, 0.0]);

@@ -167,12 +167,11 @@ pub fn kernel_module(key: &KernelKey, feat: &Features, kernels: &str, stats: &[K
     format!("{h}{kernels}{}", set_constant(key, feat, stats))
 }
 
-/// The `SET` constant: key, layout, operation counts and the kernels behind slice signatures
+/// The `Set` type and its constant: key, layout, operation counts and the kernels behind slice signatures
 /// (each converts to its fixed-size arrays once, so a wrong length fails loudly).
 fn set_constant(key: &KernelKey, feat: &Features, stats: &[KernelStats]) -> String {
     let mut s = String::new();
-    s += "\n/// This kernel set, its layout and its kernels, for the generic recursion.\n";
-    s += "pub(crate) const SET: crate::solver::KernelSet = crate::solver::KernelSet {\n";
+    s += "const SET: crate::solver::KernelSet = crate::solver::KernelSet {\n";
     writeln!(
         s,
         "    key: crate::solver::spec::KernelKey {{ quadrature: {}, drag: {}, rot_inertia: {}, contact: {} }},",
@@ -200,7 +199,11 @@ fn set_constant(key: &KernelKey, feat: &Features, stats: &[KernelStats]) -> Stri
         s += "    contact: None,\n";
     }
     s += "};\n";
-    s
+    let body: String = s.lines().map(|l| format!("    {l}\n")).collect();
+    format!(
+        "\n/// This kernel set, its layout and its kernels, for the generic recursion.\npub(crate) struct Set;\n\n\
+         impl crate::solver::Kernels for Set {{\n{body}}}\n"
+    )
 }
 
 fn ops_table(stats: &[KernelStats]) -> String {

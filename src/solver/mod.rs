@@ -19,14 +19,26 @@ pub use hairhandle_spec::spec;
 
 use crate::dynamics::{Handwritten, StrandDynamics};
 use crate::model::{ModelError, StrandModel};
-use recursion::Recursion;
 use spec::{KernelKey, Lengths, SolverSpec, Terms};
 use std::fmt;
 use std::str::FromStr;
 
 // The registry written by build.rs: one `#[rustfmt::skip] mod` per kernel file in
-// `generated/` and `KERNEL_SETS: &[&KernelSet]`.
+// `generated/` and `COMPILED: &[Compiled]`.
 include!(concat!(env!("OUT_DIR"), "/kernel_sets.rs"));
+
+/// A type that carries one generated kernel set (emitted as `Set` in each kernel file); the
+/// recursion is generic over it, so each set gets its own compiled copy with constant widths.
+pub trait Kernels: 'static {
+    /// The set.
+    const SET: KernelSet;
+}
+
+/// A kernel set compiled into the crate and the constructor of its recursion.
+struct Compiled {
+    set: &'static KernelSet,
+    make: fn(SolverSpec, StrandModel) -> Box<dyn StrandDynamics>,
+}
 
 /// A forward-type kernel: input, output.
 pub type Kernel = fn(&[f64], &mut [f64]);
@@ -140,8 +152,8 @@ pub enum SolverError {
 }
 
 /// Every kernel set compiled into the crate.
-pub fn kernel_sets() -> &'static [&'static KernelSet] {
-    KERNEL_SETS
+pub fn kernel_sets() -> Vec<&'static KernelSet> {
+    COMPILED.iter().map(|c| c.set).collect()
 }
 
 /// The terms `model` uses; `contact` adds the contact term.
@@ -164,9 +176,9 @@ pub fn is_uniform(model: &StrandModel) -> bool {
 /// The cheapest compiled kernel set with the model's quadrature whose terms cover `needs`
 /// (fewest in-segment terms: a set computes its terms even when their coefficient is zero).
 pub fn find_kernels(model: &StrandModel, needs: Terms) -> Option<&'static KernelSet> {
-    KERNEL_SETS
+    COMPILED
         .iter()
-        .copied()
+        .map(|c| c.set)
         .filter(|k| k.key.quadrature == model.quadrature && k.key.covers(&needs))
         .min_by_key(|k| (k.key.terms().count(), k.key))
 }
@@ -213,7 +225,8 @@ pub fn generated_with(
     let terms = Terms { drag: set.key.drag, rot_inertia: set.key.rot_inertia, contact: set.key.contact, ..needs };
     let lengths = if is_uniform(model) { Lengths::Uniform } else { Lengths::Given };
     let spec = SolverSpec { segments: model.segments(), quadrature: model.quadrature, lengths, terms };
-    Ok(Box::new(Recursion::new(set, spec, model.clone())))
+    let compiled = COMPILED.iter().find(|c| c.set.key == set.key).ok_or_else(|| not_generated(model, needs))?;
+    Ok((compiled.make)(spec, model.clone()))
 }
 
 fn not_generated(model: &StrandModel, needs: Terms) -> SolverError {
@@ -223,7 +236,7 @@ fn not_generated(model: &StrandModel, needs: Terms) -> SolverError {
         rot_inertia: needs.rot_inertia,
         contact: needs.contact,
     };
-    let available: Vec<String> = KERNEL_SETS.iter().map(|k| k.key.name()).collect();
+    let available: Vec<String> = COMPILED.iter().map(|c| c.set.key.name()).collect();
     SolverError::NotGenerated {
         wanted: wanted.name(),
         needs: needs.label(),

@@ -13,7 +13,8 @@
 
 use super::ffamily::ffamily;
 use super::spec::SolverSpec;
-use super::{ContactKernels, KernelSet};
+use super::{ContactKernels, KernelSet, Kernels};
+use std::marker::PhantomData;
 use crate::dynamics::{ContactUnsupported, PointForce, StrandDynamics};
 use crate::model::quadrature::gauss_legendre;
 use crate::model::StrandModel;
@@ -38,7 +39,7 @@ const NPL: usize = 24;
 /// declares its variables: `k0 k1 k0' k1' k0'' k1''`, start state, `l`, node constants, node
 /// `f` families, end `f` family.
 #[derive(Clone, Copy, Debug)]
-struct Layout {
+pub(crate) struct Layout {
     /// Forward state width.
     s: usize,
     /// Constants per Gauss node.
@@ -57,7 +58,7 @@ struct Layout {
 }
 
 impl Layout {
-    fn of(set: &KernelSet) -> Self {
+    const fn of(set: &KernelSet) -> Self {
         let (s, nw, g) = (set.state, set.node, set.key.quadrature);
         let p_s = 6;
         let p_l = p_s + s;
@@ -68,13 +69,14 @@ impl Layout {
     }
 }
 
-/// The generated solver for one strand: the recursion over a kernel set.
-pub(crate) struct Recursion {
-    set: &'static KernelSet,
+/// The generated solver for one strand: the recursion over the kernel set `K`, monomorphised
+/// so that every layout width is a compile-time constant (the copies between kernels compile
+/// to fixed-size moves, and the kernels' length checks fold away).
+pub(crate) struct Recursion<K: Kernels> {
+    kernels: PhantomData<fn() -> K>,
     spec: SolverSpec,
     model: StrandModel,
     contact: Option<PointForce>,
-    lay: Layout,
     /// Segments `N` and coordinates `D = 2N`.
     n: usize,
     d: usize,
@@ -111,12 +113,21 @@ struct Work {
     yp: Vec<f64>,
 }
 
-impl Recursion {
-    /// The solver of `model` over `set` for `spec` (from [`super::generated_with`], which
+/// A boxed [`Recursion`] over `K` (the constructor the registry of kernel sets holds).
+pub(crate) fn make<K: Kernels>(spec: SolverSpec, model: StrandModel) -> Box<dyn StrandDynamics> {
+    Box::new(Recursion::<K>::new(spec, model))
+}
+
+impl<K: Kernels> Recursion<K> {
+    /// The layout of `K`'s kernel inputs and outputs.
+    const LAY: Layout = Layout::of(&K::SET);
+
+    /// The solver of `model` over `K` for `spec` (from [`super::generated_with`], which
     /// checked that the set has the model's quadrature and covers the model's terms).
-    pub(crate) fn new(set: &'static KernelSet, spec: SolverSpec, model: StrandModel) -> Self {
+    fn new(spec: SolverSpec, model: StrandModel) -> Self {
+        let set = &K::SET;
         debug_assert_eq!(model.quadrature, set.key.quadrature);
-        let lay = Layout::of(set);
+        let lay = Self::LAY;
         let n = model.segments();
         let d = 2 * n;
         let terms = spec.terms;
@@ -159,13 +170,12 @@ impl Recursion {
             yp: vec![0.0; 2 * d],
         };
         Recursion {
-            set,
+            kernels: PhantomData,
             spec,
             stiff: model.stiffness(),
             lengths: model.lengths.clone(),
             model,
             contact: None,
-            lay,
             n,
             d,
             nodes,
@@ -193,7 +203,7 @@ impl Recursion {
     /// The contact as (segment, local arclength, force) and the kernels that apply it.
     #[inline]
     fn contact_at(&self) -> Option<(usize, f64, [f64; 3], ContactKernels)> {
-        let (c, k) = (self.contact?, self.set.contact?);
+        let (c, k) = (self.contact?, K::SET.contact?);
         let (seg, u) = self.model.locate(c.s);
         Some((seg, u, [c.force[0], c.force[1], c.force[2]], k))
     }
@@ -201,7 +211,7 @@ impl Recursion {
     /// Forward pass: fills the kernel inputs and the own loads of every segment.
     fn forward(&mut self, q: &[f64], v: &[f64], vp: &[f64]) {
         let hit = self.contact_at();
-        let lay = self.lay;
+        let lay = Self::LAY;
         let mut st = [0.0; S_MAX];
         st[6..9].copy_from_slice(&self.root_acc);
         if let Some((_, _, f, _)) = hit {
@@ -232,7 +242,7 @@ impl Recursion {
             }
             p[lay.p_fl..lay.p_fl + NF].copy_from_slice(&ffamily::<NF>(x * (l * l)));
             let mut o = [0.0; NO_MAX];
-            (self.set.fwd)(p, &mut o[..lay.no]);
+            (K::SET.fwd)(p, &mut o[..lay.no]);
             w.own[seg].copy_from_slice(&o[..8]);
             if let Some((cs, u, _, ck)) = hit {
                 if cs == seg {
@@ -254,10 +264,10 @@ impl Recursion {
         for seg in (0..self.n).rev() {
             self.w.fm[seg] = fm;
             let mut o = [0.0; 8];
-            (self.set.bwd)(&bwd_input(self.p(seg), &self.lay, &fm, &self.w.own[seg]), &mut o);
-            for j in 0..2 {
+            (K::SET.bwd)(&bwd_input(self.p(seg), &Self::LAY, &fm, &self.w.own[seg]), &mut o);
+            for (j, oj) in o[..2].iter().enumerate() {
                 let i = 2 * seg + j;
-                res[self.d + i] = self.internal(i, q, v) + o[j];
+                res[self.d + i] = self.internal(i, q, v) + oj;
             }
             fm.copy_from_slice(&o[2..8]);
         }
@@ -266,7 +276,7 @@ impl Recursion {
     /// The forward input of segment `seg` from the last forward pass.
     #[inline]
     fn p(&self, seg: usize) -> &[f64] {
-        &self.w.p[seg * self.lay.np..(seg + 1) * self.lay.np]
+        &self.w.p[seg * Self::LAY.np..(seg + 1) * Self::LAY.np]
     }
 
     /// The placement kernel at local arclength `u` of a segment with curvatures `(k0, k1)`.
@@ -278,18 +288,18 @@ impl Recursion {
         x[2] = u;
         x[3..].copy_from_slice(&ffamily::<NF>((k0 * k0 + k1 * k1) * (u * u)));
         let mut o = [0.0; NPL];
-        (self.set.place)(&x, &mut o);
+        (K::SET.place)(&x, &mut o);
         o
     }
 
     /// Tangents of the forward pass seeded at segment `seed` (4 directions: d/dk0, d/dk1,
     /// d/dv0 + cj d/dv0', d/dv1 + cj d/dv1'), into `own_t[seed..]`.
     fn forward_tangents(&mut self, seed: usize, cj: f64, hit: Option<(usize, f64, [f64; 3], ContactKernels)>) {
-        let lay = self.lay;
+        let lay = Self::LAY;
         let (s, no) = (lay.s, lay.no);
         let mut od = [0.0; 4 * NO_MAX];
         let p = &self.w.p[seed * lay.np..(seed + 1) * lay.np];
-        (self.set.fwd_dk)(p, cj, &mut od[..4 * no]);
+        (K::SET.fwd_dk)(p, cj, &mut od[..4 * no]);
         let mut st_t = [0.0; 4 * S_MAX];
         for d in 0..4 {
             self.w.own_t[seed][d].copy_from_slice(&od[d * no..d * no + 8]);
@@ -309,7 +319,7 @@ impl Recursion {
         for seg in seed + 1..self.n {
             let p = &self.w.p[seg * lay.np..(seg + 1) * lay.np];
             let mut oj = [0.0; 4 * NO_MAX];
-            (self.set.fwd_jvp)(p, &st_t[..4 * s], &mut oj[..4 * no]);
+            (K::SET.fwd_jvp)(p, &st_t[..4 * s], &mut oj[..4 * no]);
             for d in 0..4 {
                 self.w.own_t[seg][d].copy_from_slice(&oj[d * no..d * no + 8]);
             }
@@ -318,8 +328,8 @@ impl Recursion {
                     for d in 0..4 {
                         let mut co = [0.0; 8];
                         (ck.eval)(&contact_input(p[0], p[1], u, &st_t[d * s + 12..d * s + 15]), &mut co);
-                        for i in 0..8 {
-                            self.w.own_t[seg][d][i] += co[i];
+                        for (a, b) in self.w.own_t[seg][d].iter_mut().zip(co) {
+                            *a += b;
                         }
                     }
                 }
@@ -368,13 +378,13 @@ fn frame_of(o: &[f64; NPL]) -> Matrix3<f64> {
     Matrix3::new(o[3], o[4], o[5], o[6], o[7], o[8], o[9], o[10], o[11])
 }
 
-impl StrandDynamics for Recursion {
+impl<K: Kernels> StrandDynamics for Recursion<K> {
     fn model(&self) -> &StrandModel {
         &self.model
     }
 
     fn set_contact(&mut self, contact: Option<PointForce>) -> Result<(), ContactUnsupported> {
-        if contact.is_some() && self.set.contact.is_none() {
+        if contact.is_some() && K::SET.contact.is_none() {
             return Err(ContactUnsupported { solver: self.name() });
         }
         self.contact = contact;
@@ -406,7 +416,7 @@ impl StrandDynamics for Recursion {
             jac[(i, i)] = cj;
             jac[(i, d + i)] = -1.0;
         }
-        let lay = self.lay;
+        let lay = Self::LAY;
         for seed in 0..n {
             let cols = [2 * seed, 2 * seed + 1, d + 2 * seed, d + 2 * seed + 1];
             self.forward_tangents(seed, cj, hit);
@@ -415,12 +425,12 @@ impl StrandDynamics for Recursion {
                 let p = self.p(seg);
                 let mut bdk = [0.0; 16];
                 if seg == seed {
-                    (self.set.bwd_dk)(&bwd_input(p, &lay, &self.w.fm[seg], &[0.0; 8]), &mut bdk);
+                    (K::SET.bwd_dk)(&bwd_input(p, &lay, &self.w.fm[seg], &[0.0; 8]), &mut bdk);
                 }
                 for dir in 0..4 {
                     let own = if seg >= seed { self.w.own_t[seg][dir] } else { [0.0; 8] };
                     let mut o = [0.0; 8];
-                    (self.set.bwd)(&bwd_input(p, &lay, &fm_t[dir], &own), &mut o);
+                    (K::SET.bwd)(&bwd_input(p, &lay, &fm_t[dir], &own), &mut o);
                     if seg == seed && dir < 2 {
                         for i in 0..8 {
                             o[i] += bdk[dir * 8 + i];
@@ -445,7 +455,7 @@ impl StrandDynamics for Recursion {
         let (n, d) = (self.n, self.d);
         let zeros = vec![0.0; d];
         self.forward(q, &zeros, &zeros);
-        let lay = self.lay;
+        let lay = Self::LAY;
         for seed in 0..n {
             for j in 0..2 {
                 let col = 2 * seed + j;
@@ -458,7 +468,7 @@ impl StrandDynamics for Recursion {
                     p[5] = if seg == seed && j == 1 { 1.0 } else { 0.0 };
                     p[lay.p_s..lay.p_s + lay.s].copy_from_slice(&st[..lay.s]);
                     let mut o = [0.0; 14];
-                    (self.set.fwd_acc)(p, &mut o);
+                    (K::SET.fwd_acc)(p, &mut o);
                     w.own_t[seg][0].copy_from_slice(&o[..8]);
                     st[6..12].copy_from_slice(&o[8..14]);
                 }
@@ -466,7 +476,7 @@ impl StrandDynamics for Recursion {
                 for seg in (0..n).rev() {
                     let own = if seg >= seed { self.w.own_t[seg][0] } else { [0.0; 8] };
                     let mut o = [0.0; 8];
-                    (self.set.bwd)(&bwd_input(self.p(seg), &lay, &fm, &own), &mut o);
+                    (K::SET.bwd)(&bwd_input(self.p(seg), &lay, &fm, &own), &mut o);
                     m[(2 * seg, col)] = o[0];
                     m[(2 * seg + 1, col)] = o[1];
                     fm.copy_from_slice(&o[2..8]);
@@ -544,6 +554,6 @@ impl StrandDynamics for Recursion {
     }
 
     fn name(&self) -> String {
-        format!("generated {} ({})", self.spec.name(), self.set.key.name())
+        format!("generated {} ({})", self.spec.name(), K::SET.key.name())
     }
 }
