@@ -87,3 +87,32 @@ fn given_segment_lengths_are_checked_and_used() {
     let e = error(&format!("{GOOD}lengths = [0.04, 0.07, -0.02, 0.01]\n"));
     assert!(e.contains("strand[0].lengths[2]") && e.contains("positive"), "{e}");
 }
+
+#[test]
+fn limits_accept_their_bound_and_refuse_beyond() {
+    use hairhandle::scene::{MAX_DURATION, MAX_FRAMES, MAX_GRAVITY};
+    let with = |from: &str, to: &str| GOOD.replace(from, to);
+    // A million frames over an hour: the largest run accepted.
+    let most = with("duration = 1.0\noutput_interval = 0.1", "duration = 3600.0\noutput_interval = 0.0036");
+    assert_eq!(Scene::parse(&most, "m").unwrap().frames(), MAX_FRAMES as usize);
+    let e = error(&with("duration = 1.0\noutput_interval = 0.1", "duration = 3600.0\noutput_interval = 0.0035"));
+    assert!(e.contains("line 4") && e.contains("simulation.output_interval") && e.contains("frames"), "{e}");
+    let e = error(&with("duration = 1.0", &format!("duration = {}", MAX_DURATION * 1.001)));
+    assert!(e.contains("line 3") && e.contains("simulation.duration") && e.contains("3600"), "{e}");
+    // Gravity: 1000 m/s^2 in any direction, not more.
+    let env = |v: f64| GOOD.replace("[[strand]]", &format!("[environment]\ngravity = [{v}, 0.0, 0.0]\n\n[[strand]]"));
+    assert!(Scene::parse(&env(MAX_GRAVITY), "g").is_ok());
+    let e = error(&env(-1000.5));
+    assert!(e.contains("line 7") && e.contains("environment.gravity"), "{e}");
+    // Tolerances in [1e-14, 1).
+    let tol = |rtol: &str| GOOD.replace("output_interval = 0.1", &format!("output_interval = 0.1\nrtol = {rtol}"));
+    assert!(Scene::parse(&tol("1e-14"), "t").is_ok() && Scene::parse(&tol("0.999"), "t").is_ok());
+    for bad in ["1.0", "9e-15", "0.0"] {
+        let e = error(&tol(bad));
+        assert!(e.contains("line 5") && e.contains("simulation.rtol"), "{bad}: {e}");
+    }
+    // Uniform segments no shorter than 0.1 mm.
+    assert!(Scene::parse(&with("length = 0.1", "length = 0.0008"), "s").is_ok());
+    let e = error(&with("length = 0.1", "length = 0.0003"));
+    assert!(e.contains("line 8") && e.contains("strand[0].length") && e.contains("segments of"), "{e}");
+}

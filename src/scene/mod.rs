@@ -7,8 +7,64 @@
 use crate::model::{HairType, ModelError, StrandModel};
 use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
+use std::io::Read;
 use std::path::Path;
 use toml::Spanned;
+
+// Limits. A scene outside them is refused before any work starts: each either cannot be
+// meant for hair or would make a run that does not end in any useful time.
+
+/// Largest scene file read (bytes): a scene is a few dozen lines; this also stops `load`
+/// from reading an endless stream (`/dev/zero`).
+pub const MAX_SCENE_BYTES: u64 = 1 << 20;
+/// Longest `simulation.duration` (s): an hour of motion. A damped strand settles within
+/// seconds, and a run of hours would be far beyond any use of the output.
+pub const MAX_DURATION: f64 = 3600.0;
+/// Shortest `simulation.output_interval` (s): a thousandth of the 1 ms haptic period;
+/// finer frames show nothing that a user could see or feel.
+pub const MIN_OUTPUT_INTERVAL: f64 = 1e-6;
+/// Most frames a run writes (`duration / output_interval`): a million frames of one
+/// 10-segment strand are already about 3 GB of CSV.
+pub const MAX_FRAMES: f64 = 1e6;
+/// Smallest `rtol` and `atol`: 100 times the f64 unit roundoff; smaller asks IDA for more
+/// than double precision can deliver (atol is in rad/m, on curvatures of order 1 to 1e4).
+pub const MIN_TOLERANCE: f64 = 1e-14;
+/// `rtol` and `atol` must be below this: a relative error of 100 % is no accuracy at all,
+/// and 1 rad/m is the curvature of a gently bent strand itself.
+pub const MAX_TOLERANCE: f64 = 1.0;
+/// Largest |gravity| (m/s^2), about 100 g: hair on a head sees 1 g, a violent shake tens
+/// of g. Far beyond, IDA's steps shrink without end (1e12 m/s^2 ran for ever).
+pub const MAX_GRAVITY: f64 = 1000.0;
+/// Largest `air_drag` (N s/m^2): slender-body theory gives about 3e-5 for a hair in air
+/// and 2e-3 in water; 1 is a liquid a thousand times more viscous than water.
+pub const MAX_AIR_DRAG: f64 = 1.0;
+/// Longest strand (m), just above the longest human hair on record (5.6 m).
+pub const MAX_LENGTH: f64 = 6.0;
+/// Shortest segment (m), about a fibre's diameter: a shorter piece is not the slender rod
+/// the Super-Helix model assumes, and its tiny mass makes the equations needlessly stiff.
+pub const MIN_SEGMENT_LENGTH: f64 = 1e-4;
+/// Most segments per strand.
+pub const MAX_SEGMENTS: usize = 200;
+/// Most strands in a scene (all groups together).
+pub const MAX_STRANDS: usize = 10_000;
+/// Largest memory for the strands' Jacobians (bytes): each strand holds two dense
+/// `(4 segments)^2` matrices of f64 (IDA's and the problem's), 10 MB at 200 segments.
+pub const MAX_JACOBIAN_BYTES: usize = 1 << 30;
+/// Largest rest bend or twist (rad/m): a radius of 0.1 mm, about the fibre's own diameter.
+/// The tightest natural curls have radii near 1 mm (1000 rad/m).
+pub const MAX_CURVATURE: f64 = 1e4;
+/// Range of a `rho_a` override (kg/m). Keratin fibres of 17 to 180 um (the thinnest and the
+/// thickest human hair) weigh 3e-7 to 3e-5 kg/m; the range leaves a factor 30 either side.
+pub const RHO_A_RANGE: (f64, f64) = (1e-8, 1e-3);
+/// Range of `ei` and `gj` overrides (N m^2). The same fibres have `EI` of 1.4e-11 to
+/// 1.8e-7 (E = 3.5 GPa); the range leaves a factor 50 to 1000 either side.
+pub const STIFFNESS_RANGE: (f64, f64) = (1e-14, 1e-5);
+/// Largest `internal_friction` (N m^2 s). Hair has about 1e-11 (relaxation time
+/// `gamma / EI` near 1 ms); 1e-6 makes a strand creep back over minutes, no longer hair.
+pub const MAX_INTERNAL_FRICTION: f64 = 1e-6;
+/// Largest distance of a root from the origin (m), for the first and the last strand of a
+/// group: a scene is a head of hair, not a landscape.
+pub const MAX_EXTENT: f64 = 100.0;
 
 /// A scene as written in the file (field names are the TOML keys).
 #[derive(Debug, Deserialize)]
@@ -179,6 +235,14 @@ pub struct Scene {
     pub strands: Vec<(StrandModel, Vec<f64>)>,
 }
 
+impl Scene {
+    /// Output intervals in the run (frames after the one at `t = 0`); at most
+    /// [`MAX_FRAMES`]. The last frame is at `min(frames * output_interval, duration)`.
+    pub fn frames(&self) -> usize {
+        (self.duration / self.output_interval).round() as usize
+    }
+}
+
 /// A scene file that cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
@@ -189,6 +253,14 @@ pub enum SceneError {
         path: String,
         /// The cause.
         source: std::io::Error,
+    },
+    /// The file is larger than [`MAX_SCENE_BYTES`].
+    #[error("scene {path} is larger than {limit} bytes; a scene is a short text file")]
+    TooLarge {
+        /// The file.
+        path: String,
+        /// [`MAX_SCENE_BYTES`].
+        limit: u64,
     },
     /// Syntax, type or unknown-field error, with toml's position report.
     #[error("scene {origin}: {message}")]
@@ -213,11 +285,18 @@ pub enum SceneError {
 }
 
 impl Scene {
-    /// Reads and validates a scene file.
+    /// Reads and validates a scene file of at most [`MAX_SCENE_BYTES`].
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| SceneError::Io { path: path.display().to_string(), source })?;
-        Scene::parse(&text, &path.display().to_string())
+        let name = path.display().to_string();
+        let io = |source| SceneError::Io { path: name.clone(), source };
+        let mut text = String::new();
+        std::fs::File::open(path)
+            .and_then(|f| f.take(MAX_SCENE_BYTES + 1).read_to_string(&mut text))
+            .map_err(io)?;
+        if text.len() as u64 > MAX_SCENE_BYTES {
+            return Err(SceneError::TooLarge { path: name, limit: MAX_SCENE_BYTES });
+        }
+        Scene::parse(&text, &name)
     }
 
     /// Parses and validates scene text; `origin` names it in errors.
@@ -225,6 +304,21 @@ impl Scene {
         let file: SceneFile = toml::from_str(text)
             .map_err(|e| SceneError::Parse { origin: origin.into(), message: e.to_string() })?;
         Checker { text, origin }.scene(&file)
+    }
+}
+
+/// A number for a message: plain in the usual range, in exponent form when tiny or huge
+/// (`1e308`, not 309 digits).
+struct Num(f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = self.0.abs();
+        if a == 0.0 || !a.is_finite() || (1e-4..1e6).contains(&a) {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
     }
 }
 
@@ -254,38 +348,108 @@ impl Checker<'_> {
         if ok {
             Ok(v)
         } else {
-            Err(self.err(s, field, format!("{v} must be finite and {}", if positive { "> 0" } else { ">= 0" })))
+            Err(self.err(s, field, format!("{} must be finite and {}", Num(v), if positive { "> 0" } else { ">= 0" })))
         }
     }
 
+    /// [`number`](Self::number), then at most `max` (`unit` and `why` explain the limit).
+    fn at_most(&self, s: &Spanned<f64>, field: &str, positive: bool, max: f64, unit: &str, why: &str) -> Result<f64, SceneError> {
+        let v = self.number(s, field, positive)?;
+        if v > max {
+            return Err(self.err(s, field, format!("{}{unit} exceeds the limit of {}{unit}: {why}", Num(v), Num(max))));
+        }
+        Ok(v)
+    }
+
+    /// A finite number in `[lo, hi]`.
+    fn in_range(&self, s: &Spanned<f64>, field: &str, (lo, hi): (f64, f64), unit: &str, why: &str) -> Result<f64, SceneError> {
+        let v = self.number(s, field, true)?;
+        if !(lo..=hi).contains(&v) {
+            return Err(self.err(s, field, format!("{}{unit} lies outside [{lo:e}, {hi:e}]{unit}: {why}", Num(v))));
+        }
+        Ok(v)
+    }
+
+    /// A finite vector; `nonzero` also asks for a length that can be normalised (its square
+    /// a normal f64: neither zero, nor subnormal, nor overflowing).
     fn vector(&self, s: &Spanned<[f64; 3]>, field: &str, nonzero: bool) -> Result<Vector3<f64>, SceneError> {
         let v = Vector3::from(*s.get_ref());
         if v.iter().any(|x| !x.is_finite()) {
             return Err(self.err(s, field, "components must be finite"));
         }
-        if nonzero && v.norm() == 0.0 {
+        if nonzero && v.iter().all(|x| *x == 0.0) {
             return Err(self.err(s, field, "must not be the zero vector"));
+        }
+        if nonzero && !v.norm_squared().is_normal() {
+            return Err(self.err(s, field, format!("is too short or too long to normalise in f64 (largest component {:e})", v.amax())));
+        }
+        Ok(v)
+    }
+
+    /// A finite vector no longer than `max`.
+    fn bounded_vector(&self, s: &Spanned<[f64; 3]>, field: &str, max: f64, unit: &str, why: &str) -> Result<Vector3<f64>, SceneError> {
+        let v = self.vector(s, field, false)?;
+        if v.norm().is_nan() || v.norm() > max {
+            return Err(self.err(s, field, format!("length {:e}{unit} exceeds the limit of {max}{unit}: {why}", v.norm())));
         }
         Ok(v)
     }
 
     fn scene(&self, f: &SceneFile) -> Result<Scene, SceneError> {
         let sim = &f.simulation;
-        let duration = self.number(&sim.duration, "simulation.duration", true)?;
-        let output_interval = self.number(&sim.output_interval, "simulation.output_interval", true)?;
-        if output_interval > duration {
-            return Err(self.err(&sim.output_interval, "simulation.output_interval", "is longer than the duration"));
+        let duration = self.at_most(&sim.duration, "simulation.duration", true, MAX_DURATION, " s", "an hour of simulated motion")?;
+        let interval_field = "simulation.output_interval";
+        let output_interval = self.number(&sim.output_interval, interval_field, true)?;
+        if output_interval < MIN_OUTPUT_INTERVAL {
+            let why = format!("{} s is shorter than the limit of {MIN_OUTPUT_INTERVAL:e} s (a thousandth of a haptic period)", Num(output_interval));
+            return Err(self.err(&sim.output_interval, interval_field, why));
         }
-        let rtol = self.number(&sim.rtol, "simulation.rtol", true)?;
-        let atol = self.number(&sim.atol, "simulation.atol", true)?;
-        let gravity = self.vector(&f.environment.gravity, "environment.gravity", false)?;
-        let nu = self.number(&f.environment.air_drag, "environment.air_drag", false)?;
+        if output_interval > duration {
+            return Err(self.err(&sim.output_interval, interval_field, "is longer than the duration"));
+        }
+        let frames = duration / output_interval;
+        if frames > MAX_FRAMES {
+            let why = format!("{} s over duration = {} s gives {frames:.3e} frames, more than the limit of {MAX_FRAMES:e}", Num(output_interval), Num(duration));
+            return Err(self.err(&sim.output_interval, interval_field, why));
+        }
+        let tolerance = |s: &Spanned<f64>, field: &str| {
+            let v = self.number(s, field, true)?;
+            if (MIN_TOLERANCE..MAX_TOLERANCE).contains(&v) {
+                Ok(v)
+            } else {
+                Err(self.err(s, field, format!("{} must lie in [{MIN_TOLERANCE:e}, {MAX_TOLERANCE}): a tolerance of 1 or more asks for no accuracy, one below {MIN_TOLERANCE:e} for more than f64 holds", Num(v))))
+            }
+        };
+        let rtol = tolerance(&sim.rtol, "simulation.rtol")?;
+        let atol = tolerance(&sim.atol, "simulation.atol")?;
+        let env = &f.environment;
+        let gravity = self.bounded_vector(&env.gravity, "environment.gravity", MAX_GRAVITY, " m/s^2", "about 100 g, far beyond what hair on a head sees")?;
+        let nu = self.at_most(&env.air_drag, "environment.air_drag", false, MAX_AIR_DRAG, " N s/m^2", "hair in air has about 3e-5, in water 2e-3")?;
         if f.strands.is_empty() {
             return Err(SceneError::Invalid { origin: self.origin.into(), line: 0, field: "strand".into(), why: "a scene needs at least one [[strand]]".into() });
         }
         let mut strands = Vec::new();
+        let mut jacobian_bytes = 0usize;
         for (i, s) in f.strands.iter().enumerate() {
-            strands.extend(self.strand_group(s, &format!("strand[{i}]"), gravity, nu)?);
+            let at = format!("strand[{i}]");
+            let group = self.strand_group(s, &at, gravity, nu)?;
+            if strands.len() + group.len() > MAX_STRANDS {
+                let why = format!("brings the scene to {} strands, more than the limit of {MAX_STRANDS}", strands.len() + group.len());
+                return Err(self.err(&s.count, format!("{at}.count"), why));
+            }
+            // Bounded above by MAX_STRANDS * 2 * (4 * MAX_SEGMENTS)^2 * 8 bytes: no overflow.
+            let per_strand = 2 * (4 * *s.segments.get_ref()).pow(2) * std::mem::size_of::<f64>();
+            jacobian_bytes += group.len() * per_strand;
+            if jacobian_bytes > MAX_JACOBIAN_BYTES {
+                let why = format!(
+                    "the strands up to this group need {} MiB for their dense Jacobians ({} KiB per strand of this group), more than the limit of {} MiB",
+                    jacobian_bytes >> 20,
+                    per_strand >> 10,
+                    MAX_JACOBIAN_BYTES >> 20
+                );
+                return Err(self.err(&s.segments, format!("{at}.segments"), why));
+            }
+            strands.extend(group);
         }
         Ok(Scene { duration, output_interval, rtol, atol, strands })
     }
@@ -298,11 +462,15 @@ impl Checker<'_> {
             return Err(self.err(given, field, format!("has {} entries, segments = {n}", l.len())));
         }
         if let Some((i, x)) = l.iter().enumerate().find(|(_, x)| !(x.is_finite() && **x > 0.0)) {
-            return Err(self.err(given, format!("{field}[{i}]"), format!("{x} must be a positive length in m")));
+            return Err(self.err(given, format!("{field}[{i}]"), format!("{} must be a positive length in m", Num(*x))));
+        }
+        if let Some((i, x)) = l.iter().enumerate().find(|(_, x)| **x < MIN_SEGMENT_LENGTH) {
+            let why = format!("{} m is shorter than the shortest segment, {MIN_SEGMENT_LENGTH} m (about a fibre's diameter)", Num(*x));
+            return Err(self.err(given, format!("{field}[{i}]"), why));
         }
         let sum: f64 = l.iter().sum();
         if (sum - length).abs() > 1e-9 * length {
-            return Err(self.err(given, field, format!("sum to {sum} m, length = {length} m")));
+            return Err(self.err(given, field, format!("sum to {} m, length = {} m", Num(sum), Num(length))));
         }
         Ok(l.clone())
     }
@@ -317,14 +485,22 @@ impl Checker<'_> {
         let field = |name: &str| format!("{at}.{name}");
         let hair = HairType::parse(s.hair.get_ref())
             .ok_or_else(|| self.err(&s.hair, field("hair"), format!("unknown hair type {:?}; use H1, H2, GA1 or GC3", s.hair.get_ref())))?;
-        let length = self.number(&s.length, &field("length"), true)?;
+        let length = self.at_most(&s.length, &field("length"), true, MAX_LENGTH, " m", "the longest human hair on record is 5.6 m")?;
         let n = *s.segments.get_ref();
-        if n == 0 || n > 200 {
-            return Err(self.err(&s.segments, field("segments"), format!("{n} must be between 1 and 200")));
+        if n == 0 || n > MAX_SEGMENTS {
+            return Err(self.err(&s.segments, field("segments"), format!("{n} must be between 1 and {MAX_SEGMENTS}")));
+        }
+        if s.lengths.is_none() && length / (n as f64) < MIN_SEGMENT_LENGTH {
+            let why = format!(
+                "{} m in {n} segments gives segments of {} m, shorter than {MIN_SEGMENT_LENGTH} m (about a fibre's diameter)",
+                Num(length),
+                Num(length / n as f64)
+            );
+            return Err(self.err(&s.length, field("length"), why));
         }
         let count = *s.count.get_ref();
-        if count == 0 || count > 10_000 {
-            return Err(self.err(&s.count, field("count"), format!("{count} must be between 1 and 10000")));
+        if count == 0 || count > MAX_STRANDS {
+            return Err(self.err(&s.count, field("count"), format!("{count} must be between 1 and {MAX_STRANDS}")));
         }
         let quadrature = *s.quadrature.get_ref();
         if !(1..=crate::model::strand::MAX_QUADRATURE).contains(&quadrature) {
@@ -337,23 +513,27 @@ impl Checker<'_> {
         model.quadrature = quadrature;
         model.gravity = gravity;
         model.nu = nu;
+        let fibres = "the range of human hair, 17 to 180 um thick, with a wide margin";
         if let Some(v) = &s.rho_a {
-            model.rho_a = self.number(v, &field("rho_a"), true)?;
+            model.rho_a = self.in_range(v, &field("rho_a"), RHO_A_RANGE, " kg/m", fibres)?;
         }
         if let Some(v) = &s.ei {
-            model.ei = self.number(v, &field("ei"), true)?;
+            model.ei = self.in_range(v, &field("ei"), STIFFNESS_RANGE, " N m^2", fibres)?;
         }
         if let Some(v) = &s.gj {
-            model.gj = self.number(v, &field("gj"), true)?;
+            model.gj = self.in_range(v, &field("gj"), STIFFNESS_RANGE, " N m^2", fibres)?;
         }
         if let Some(v) = &s.internal_friction {
-            model.gamma = self.number(v, &field("internal_friction"), false)?;
+            let why = "hair has about 1e-11; this much would make it creep back over minutes";
+            model.gamma = self.at_most(v, &field("internal_friction"), false, MAX_INTERNAL_FRICTION, " N m^2 s", why)?;
         }
         if s.rotational_inertia {
             model.rho_i = hair.properties().rho_i;
         }
-        let twist = s.rest_twist.as_ref().map(|v| self.number(v, &field("rest_twist"), false)).transpose()?;
-        let bend = s.rest_bend.as_ref().map(|v| self.number(v, &field("rest_bend"), false)).transpose()?;
+        let curl = "a radius of 0.1 mm, about the fibre's own diameter";
+        let curvature = |v: &Spanned<f64>, name: &str| self.at_most(v, &field(name), false, MAX_CURVATURE, " rad/m", curl);
+        let twist = s.rest_twist.as_ref().map(|v| curvature(v, "rest_twist")).transpose()?;
+        let bend = s.rest_bend.as_ref().map(|v| curvature(v, "rest_bend")).transpose()?;
         model.rest = rest_curvature(s.rest, n, twist, bend);
         let direction = s.direction.as_ref().map(|v| self.vector(v, &field("direction"), true)).transpose()?;
         let major = s.major_axis.as_ref().map(|v| self.vector(v, &field("major_axis"), true)).transpose()?;
@@ -366,8 +546,16 @@ impl Checker<'_> {
             let span = s.major_axis.as_ref().expect("major is Some");
             return Err(self.err(span, field("major_axis"), "needs `direction` too"));
         }
-        let root = s.root.as_ref().map(|v| self.vector(v, &field("root"), false)).transpose()?.unwrap_or_default();
+        let far = "a scene is a head of hair, not a landscape";
+        let root = s.root.as_ref().map(|v| self.bounded_vector(v, &field("root"), MAX_EXTENT, " m", far)).transpose()?.unwrap_or_default();
         let spacing = s.spacing.as_ref().map(|v| self.vector(v, &field("spacing"), false)).transpose()?.unwrap_or_default();
+        if let Some(v) = &s.spacing {
+            let last = (root + spacing * (count - 1) as f64).norm();
+            if last.is_nan() || last > MAX_EXTENT {
+                let why = format!("puts the last of {count} roots {last:e} m from the origin, beyond the limit of {MAX_EXTENT} m: {far}");
+                return Err(self.err(v, field("spacing"), why));
+            }
+        }
         model.validate().map_err(|e| self.model_error(s, at, e))?;
         let initial = match s.initial {
             InitialShape::Rest => model.rest.clone(),
