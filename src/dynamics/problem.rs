@@ -3,19 +3,34 @@
 use super::StrandDynamics;
 use crate::ida::{CallbackError, DaeProblem};
 use nalgebra::{DMatrix, DMatrixViewMut, DVector};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 /// Adapts any [`StrandDynamics`] to IDA's [`DaeProblem`].
 pub struct StrandProblem {
     /// The equations.
     pub dynamics: Box<dyn StrandDynamics>,
     jac: DMatrix<f64>,
+    /// Once set, the residual fails, so that IDA returns within one evaluation.
+    stop: Option<Arc<AtomicBool>>,
 }
 
 impl StrandProblem {
     /// Wraps `dynamics`.
     pub fn new(dynamics: Box<dyn StrandDynamics>) -> Self {
         let n = 2 * dynamics.model().dofs();
-        StrandProblem { dynamics, jac: DMatrix::zeros(n, n) }
+        StrandProblem { dynamics, jac: DMatrix::zeros(n, n), stop: None }
+    }
+
+    /// Makes the residual fail (unrecoverably) once `stop` is set: a way to interrupt an
+    /// IDA call from another thread (Ctrl-C).
+    pub fn set_stop(&mut self, stop: Arc<AtomicBool>) {
+        self.stop = Some(stop);
+    }
+
+    /// Whether the stop flag of [`set_stop`](Self::set_stop) is set.
+    pub fn stopped(&self) -> bool {
+        self.stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed))
     }
 
     /// Consistent `y'(0)` for `y = (q, v)`: `q' = v` and `v'` solving `M v' = f(q, v)`.
@@ -166,6 +181,9 @@ impl DaeProblem for StrandProblem {
     }
 
     fn residual(&mut self, _t: f64, y: &[f64], yp: &[f64], res: &mut [f64]) -> Result<(), CallbackError> {
+        if self.stopped() {
+            return Err(CallbackError::Unrecoverable);
+        }
         self.dynamics.residual(y, yp, res);
         Ok(())
     }
