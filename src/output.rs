@@ -1,13 +1,14 @@
 //! Writing simulation results: centreline CSV, energy CSV and a JSON summary.
 //!
-//! Rows are flushed frame by frame, so a run that stops early (an IDA failure, Ctrl-C)
-//! leaves every frame written so far readable; the summary records how the run ended.
+//! Rows are kept in memory until the frame is complete and then written in one go, so a run
+//! that stops early (an IDA failure, Ctrl-C, even a kill between frames) leaves every frame
+//! written so far readable and no partial one; the summary records how the run ended.
 
 use crate::ida::IdaStats;
 use nalgebra::Vector3;
 use serde::Serialize;
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// An output file that could not be written.
@@ -20,19 +21,24 @@ pub struct OutputError {
     pub source: std::io::Error,
 }
 
-/// CSV writer for frames of every strand.
-pub struct FrameWriter {
-    centreline: (PathBuf, BufWriter<File>),
-    energy: (PathBuf, BufWriter<File>),
+/// One CSV file and the rows of the frame being assembled.
+struct Csv {
+    path: PathBuf,
+    file: File,
+    frame: Vec<u8>,
 }
 
-fn create(dir: &Path, name: &str, header: &str) -> Result<(PathBuf, BufWriter<File>), OutputError> {
+/// CSV writer for frames of every strand.
+pub struct FrameWriter {
+    centreline: Csv,
+    energy: Csv,
+}
+
+fn create(dir: &Path, name: &str, header: &str) -> Result<Csv, OutputError> {
     let path = dir.join(name);
-    let mut w = File::create(&path)
-        .map(BufWriter::new)
-        .map_err(|source| OutputError { path: path.clone(), source })?;
-    writeln!(w, "{header}").map_err(|source| OutputError { path: path.clone(), source })?;
-    Ok((path, w))
+    let mut file = File::create(&path).map_err(|source| OutputError { path: path.clone(), source })?;
+    writeln!(file, "{header}").map_err(|source| OutputError { path: path.clone(), source })?;
+    Ok(Csv { path, file, frame: Vec::new() })
 }
 
 impl FrameWriter {
@@ -44,22 +50,23 @@ impl FrameWriter {
         })
     }
 
-    /// Appends one strand's centreline and energies at time `t`.
+    /// Adds one strand's centreline and energies at time `t` to the current frame.
     pub fn strand(&mut self, t: f64, strand: usize, points: &[Vector3<f64>], e: crate::dynamics::Energy) -> Result<(), OutputError> {
-        let (path, w) = &mut self.centreline;
-        let io = |source| OutputError { path: path.clone(), source };
+        let c = &mut self.centreline;
         for (i, p) in points.iter().enumerate() {
-            writeln!(w, "{t},{strand},{i},{:e},{:e},{:e}", p.x, p.y, p.z).map_err(io)?;
+            writeln!(c.frame, "{t},{strand},{i},{:e},{:e},{:e}", p.x, p.y, p.z)
+                .map_err(|source| OutputError { path: c.path.clone(), source })?;
         }
-        let (path, w) = &mut self.energy;
-        writeln!(w, "{t},{strand},{:e},{:e},{:e},{:e}", e.kinetic, e.elastic, e.gravity, e.total())
-            .map_err(|source| OutputError { path: path.clone(), source })
+        let w = &mut self.energy;
+        writeln!(w.frame, "{t},{strand},{:e},{:e},{:e},{:e}", e.kinetic, e.elastic, e.gravity, e.total())
+            .map_err(|source| OutputError { path: w.path.clone(), source })
     }
 
-    /// Flushes both files (called after every frame).
+    /// Writes the current frame to both files (called after every frame).
     pub fn flush(&mut self) -> Result<(), OutputError> {
-        for (path, w) in [&mut self.centreline, &mut self.energy] {
-            w.flush().map_err(|source| OutputError { path: path.clone(), source })?;
+        for csv in [&mut self.centreline, &mut self.energy] {
+            csv.file.write_all(&csv.frame).map_err(|source| OutputError { path: csv.path.clone(), source })?;
+            csv.frame.clear();
         }
         Ok(())
     }
