@@ -20,7 +20,9 @@ fn model(n: usize, full: bool) -> StrandModel {
     let mut m = StrandModel::uniform(HairType::GA1, 0.1, n);
     if full {
         m.rho_i = 1e-13;
-        m.rest = (0..2 * n).map(|i| 20.0 * ((i as f64) * 0.7).sin()).collect();
+        m.rest = (0..2 * n)
+            .map(|i| 20.0 * ((i as f64) * 0.7).sin())
+            .collect();
     } else {
         m.nu = 0.0;
     }
@@ -30,7 +32,9 @@ fn model(n: usize, full: bool) -> StrandModel {
 fn state(n: usize) -> (Vec<f64>, Vec<f64>) {
     let d = 2 * n;
     let f = |i: usize, s: f64| s * ((i as f64 * 1.37 + s).sin());
-    let y: Vec<f64> = (0..2 * d).map(|i| if i < d { f(i, 30.0) } else { f(i, 5.0) }).collect();
+    let y: Vec<f64> = (0..2 * d)
+        .map(|i| if i < d { f(i, 30.0) } else { f(i, 5.0) })
+        .collect();
     let yp: Vec<f64> = (0..2 * d).map(|i| f(i, 50.0)).collect();
     (y, yp)
 }
@@ -40,8 +44,12 @@ fn solvers(n: usize, full: bool) -> Option<(Box<dyn StrandDynamics>, Box<dyn Str
     let mut gen = solver_for_needs(&m, SolverKind::Generated, full).ok()?;
     let mut hw: Box<dyn StrandDynamics> = Box::new(Handwritten::new(m.clone()));
     if full {
-        let c = Some(PointForce { s: 0.6 * m.length(), force: Vector3::new(1e-4, -2e-4, 5e-5) });
-        gen.set_contact(c).expect("full solver has the contact term");
+        let c = Some(PointForce {
+            s: 0.6 * m.length(),
+            force: Vector3::new(1e-4, -2e-4, 5e-5),
+        });
+        gen.set_contact(c)
+            .expect("full solver has the contact term");
         hw.set_contact(c).expect("hand-written takes any contact");
     }
     Some((gen, hw))
@@ -104,9 +112,18 @@ const WARM_STEPS: usize = 50;
 fn warm_ida(dynamics: Box<dyn StrandDynamics>, n: usize) -> Ida<StrandProblem> {
     let mut problem = StrandProblem::new(dynamics);
     let (y, _) = state(n);
-    let q0: Vec<f64> = y[..2 * n].iter().chain(std::iter::repeat_n(&0.0, 2 * n)).copied().collect();
+    let q0: Vec<f64> = y[..2 * n]
+        .iter()
+        .chain(std::iter::repeat_n(&0.0, 2 * n))
+        .copied()
+        .collect();
     let (y0, yp0) = problem.consistent_start(&q0).expect("consistent start");
-    let opts = IdaOptions { rtol: 1e-6, atol: Tolerance::Scalar(1e-8), use_analytic_jacobian: true, ..IdaOptions::default() };
+    let opts = IdaOptions {
+        rtol: 1e-6,
+        atol: Tolerance::Scalar(1e-8),
+        use_analytic_jacobian: true,
+        ..IdaOptions::default()
+    };
     let mut ida = Ida::new(problem, 0.0, &y0, &yp0, &opts).expect("IDA set-up");
     for _ in 0..WARM_STEPS {
         ida.step(10.0).expect("warm-up step");

@@ -8,8 +8,8 @@
 use hairhandle::dynamics::StrandDynamics;
 use hairhandle::haptics::{Clock, VirtualDevice};
 use hairhandle::interaction::{
-    comb_session, settle, Interaction, InteractionConfig, Lockstep, Pacer,
-    PeriodStats, SessionClock, StrokeSpeeds, WispConfig,
+    comb_session, settle, Interaction, InteractionConfig, Lockstep, Pacer, PeriodStats,
+    SessionClock, StrokeSpeeds, WispConfig,
 };
 use hairhandle::model::HairType;
 use hairhandle::solver::SolverKind;
@@ -203,7 +203,8 @@ fn kernels() -> (f64, f64) {
     let mut jac = DMatrix::zeros(2 * n, 2 * n);
     let mut generated = (0.0, 0.0);
     for kind in [SolverKind::Generated, SolverKind::Handwritten] {
-        let mut d: Box<dyn StrandDynamics> = hairhandle::solver::solver_for(&m, kind).expect("solver");
+        let mut d: Box<dyn StrandDynamics> =
+            hairhandle::solver::solver_for(&m, kind).expect("solver");
         let r = time_it(2000, || d.residual(&y, &yp, &mut res));
         let j = time_it(200, || d.jacobian(1e3, &y, &yp, &mut jac));
         println!(

@@ -125,7 +125,9 @@ pub fn draw<DB: DrawingBackend>(
     scale: i32,
     colour: RGBColor,
 ) -> Result<(), String> {
-    draw_pixels(area, text, scale, colour, |u, v| (x + u * scale, y + v * scale))
+    draw_pixels(area, text, scale, colour, |u, v| {
+        (x + u * scale, y + v * scale)
+    })
 }
 
 /// Draws `text` turned 90 degrees counter-clockwise (reading upwards), its bottom-left corner
@@ -137,7 +139,9 @@ pub fn draw_vertical<DB: DrawingBackend>(
     scale: i32,
     colour: RGBColor,
 ) -> Result<(), String> {
-    draw_pixels(area, text, scale, colour, |u, v| (x + v * scale, y + 1 - (u + 1) * scale))
+    draw_pixels(area, text, scale, colour, |u, v| {
+        (x + v * scale, y + 1 - (u + 1) * scale)
+    })
 }
 
 /// Draws every lit font pixel `(u, v)` (column along the text, row down) at `place(u, v)`.
@@ -159,7 +163,10 @@ fn draw_pixels<DB: DrawingBackend>(
                 let drawn = if scale <= 1 {
                     area.draw_pixel((px, py), &colour)
                 } else {
-                    area.draw(&Rectangle::new([(px, py), (px + scale - 1, py + scale - 1)], colour.filled()))
+                    area.draw(&Rectangle::new(
+                        [(px, py), (px + scale - 1, py + scale - 1)],
+                        colour.filled(),
+                    ))
                 };
                 drawn.map_err(|e| e.to_string())?;
             }
@@ -178,7 +185,12 @@ mod tests {
         for c in (' '..='~').filter(|c| !"$&@\\`{}".contains(*c)) {
             assert!(GLYPHS.iter().any(|(g, _)| *g == c), "{c:?} has no glyph");
         }
-        assert!(GLYPHS.iter().all(|(_, rows)| rows.iter().all(|r| r & !0x1f == 0)), "a row wider than 5 px");
+        assert!(
+            GLYPHS
+                .iter()
+                .all(|(_, rows)| rows.iter().all(|r| r & !0x1f == 0)),
+            "a row wider than 5 px"
+        );
         assert_eq!(width("ab", 2), 22);
         assert_eq!(width("", 2), 0);
     }

@@ -36,9 +36,19 @@ pub struct FrameWriter {
 
 fn create(dir: &Path, name: &str, header: &str) -> Result<Csv, OutputError> {
     let path = dir.join(name);
-    let mut file = File::create(&path).map_err(|source| OutputError { path: path.clone(), source })?;
-    writeln!(file, "{header}").map_err(|source| OutputError { path: path.clone(), source })?;
-    Ok(Csv { path, file, frame: Vec::new() })
+    let mut file = File::create(&path).map_err(|source| OutputError {
+        path: path.clone(),
+        source,
+    })?;
+    writeln!(file, "{header}").map_err(|source| OutputError {
+        path: path.clone(),
+        source,
+    })?;
+    Ok(Csv {
+        path,
+        file,
+        frame: Vec::new(),
+    })
 }
 
 impl FrameWriter {
@@ -46,26 +56,55 @@ impl FrameWriter {
     pub fn create(dir: &Path) -> Result<Self, OutputError> {
         Ok(FrameWriter {
             centreline: create(dir, "centrelines.csv", "t_s,strand,point,x_m,y_m,z_m")?,
-            energy: create(dir, "energy.csv", "t_s,strand,kinetic_J,elastic_J,gravity_J,total_J")?,
+            energy: create(
+                dir,
+                "energy.csv",
+                "t_s,strand,kinetic_J,elastic_J,gravity_J,total_J",
+            )?,
         })
     }
 
     /// Adds one strand's centreline and energies at time `t` to the current frame.
-    pub fn strand(&mut self, t: f64, strand: usize, points: &[Vector3<f64>], e: crate::dynamics::Energy) -> Result<(), OutputError> {
+    pub fn strand(
+        &mut self,
+        t: f64,
+        strand: usize,
+        points: &[Vector3<f64>],
+        e: crate::dynamics::Energy,
+    ) -> Result<(), OutputError> {
         let c = &mut self.centreline;
         for (i, p) in points.iter().enumerate() {
-            writeln!(c.frame, "{t},{strand},{i},{:e},{:e},{:e}", p.x, p.y, p.z)
-                .map_err(|source| OutputError { path: c.path.clone(), source })?;
+            writeln!(c.frame, "{t},{strand},{i},{:e},{:e},{:e}", p.x, p.y, p.z).map_err(
+                |source| OutputError {
+                    path: c.path.clone(),
+                    source,
+                },
+            )?;
         }
         let w = &mut self.energy;
-        writeln!(w.frame, "{t},{strand},{:e},{:e},{:e},{:e}", e.kinetic, e.elastic, e.gravity, e.total())
-            .map_err(|source| OutputError { path: w.path.clone(), source })
+        writeln!(
+            w.frame,
+            "{t},{strand},{:e},{:e},{:e},{:e}",
+            e.kinetic,
+            e.elastic,
+            e.gravity,
+            e.total()
+        )
+        .map_err(|source| OutputError {
+            path: w.path.clone(),
+            source,
+        })
     }
 
     /// Writes the current frame to both files (called after every frame).
     pub fn flush(&mut self) -> Result<(), OutputError> {
         for csv in [&mut self.centreline, &mut self.energy] {
-            csv.file.write_all(&csv.frame).map_err(|source| OutputError { path: csv.path.clone(), source })?;
+            csv.file
+                .write_all(&csv.frame)
+                .map_err(|source| OutputError {
+                    path: csv.path.clone(),
+                    source,
+                })?;
             csv.frame.clear();
         }
         Ok(())

@@ -19,7 +19,11 @@ pub struct Tolerances {
 
 impl Default for Tolerances {
     fn default() -> Self {
-        Tolerances { rtol: 1e-6, atol: 1e-8, analytic_jacobian: true }
+        Tolerances {
+            rtol: 1e-6,
+            atol: 1e-8,
+            analytic_jacobian: true,
+        }
     }
 }
 
@@ -64,19 +68,33 @@ impl StrandRun {
     /// Starts at `t = 0` from curvatures `q0` at rest (but for the rates the algebraic rows
     /// fix where the mass matrix is singular, see [`from_state`](Self::from_state)), with
     /// consistent `v'(0)`.
-    pub fn new(dynamics: Box<dyn StrandDynamics>, q0: &[f64], tol: Tolerances) -> Result<Self, IdaError> {
+    pub fn new(
+        dynamics: Box<dyn StrandDynamics>,
+        q0: &[f64],
+        tol: Tolerances,
+    ) -> Result<Self, IdaError> {
         Self::with_step_budget(dynamics, q0, tol, DEFAULT_STEP_BUDGET)
     }
 
     /// [`new`](Self::new) with at most `steps` IDA steps per [`advance`](Self::advance)
     /// (`steps >= 1`), so that no output interval can take without end.
-    pub fn with_step_budget(dynamics: Box<dyn StrandDynamics>, q0: &[f64], tol: Tolerances, steps: i64) -> Result<Self, IdaError> {
+    pub fn with_step_budget(
+        dynamics: Box<dyn StrandDynamics>,
+        q0: &[f64],
+        tol: Tolerances,
+        steps: i64,
+    ) -> Result<Self, IdaError> {
         let dofs = dynamics.model().dofs();
         if q0.len() != dofs {
-            return Err(IdaError::InvalidInput(format!("q0 has {} entries, the strand has {dofs}", q0.len())));
+            return Err(IdaError::InvalidInput(format!(
+                "q0 has {} entries, the strand has {dofs}",
+                q0.len()
+            )));
         }
         if steps < 1 {
-            return Err(IdaError::InvalidInput(format!("step budget {steps} must be at least 1")));
+            return Err(IdaError::InvalidInput(format!(
+                "step budget {steps} must be at least 1"
+            )));
         }
         Self::start(dynamics, q0, &vec![0.0; dofs], tol, steps)
     }
@@ -94,7 +112,13 @@ impl StrandRun {
         Self::start(dynamics, q0, v0, tol, DEFAULT_STEP_BUDGET)
     }
 
-    fn start(dynamics: Box<dyn StrandDynamics>, q0: &[f64], v0: &[f64], tol: Tolerances, step_budget: i64) -> Result<Self, IdaError> {
+    fn start(
+        dynamics: Box<dyn StrandDynamics>,
+        q0: &[f64],
+        v0: &[f64],
+        tol: Tolerances,
+        step_budget: i64,
+    ) -> Result<Self, IdaError> {
         let dofs = dynamics.model().dofs();
         if q0.len() != dofs || v0.len() != dofs {
             return Err(IdaError::InvalidInput(format!(
@@ -106,9 +130,13 @@ impl StrandRun {
         let mut problem = StrandProblem::new(dynamics);
         let y: Vec<f64> = q0.iter().chain(v0).copied().collect();
         if y.iter().any(|x| !x.is_finite()) {
-            return Err(IdaError::InvalidInput("initial state has a non-finite entry".into()));
+            return Err(IdaError::InvalidInput(
+                "initial state has a non-finite entry".into(),
+            ));
         }
-        let (y, yp) = problem.consistent_start(&y).map_err(|e| IdaError::InvalidInput(e.to_string()))?;
+        let (y, yp) = problem
+            .consistent_start(&y)
+            .map_err(|e| IdaError::InvalidInput(e.to_string()))?;
         let opts = IdaOptions {
             rtol: tol.rtol,
             atol: Tolerance::Scalar(tol.atol),
@@ -116,7 +144,11 @@ impl StrandRun {
             use_analytic_jacobian: tol.analytic_jacobian,
             ..IdaOptions::default()
         };
-        Ok(StrandRun { ida: Ida::new(problem, 0.0, &y, &yp, &opts)?, dofs, step_budget })
+        Ok(StrandRun {
+            ida: Ida::new(problem, 0.0, &y, &yp, &opts)?,
+            dofs,
+            step_budget,
+        })
     }
 
     /// Advances to `t` (s), which must lie after the current time, and returns `(q, v)` there
@@ -126,7 +158,9 @@ impl StrandRun {
         let now = self.ida.state().t;
         // IDA would integrate backwards (unstable for a damped strand) or stop at once.
         if t.is_nan() || t <= now {
-            return Err(IdaError::InvalidInput(format!("end time t = {t} s must be after the current time {now} s")));
+            return Err(IdaError::InvalidInput(format!(
+                "end time t = {t} s must be after the current time {now} s"
+            )));
         }
         let state = self.ida.solve_to(t)?;
         Ok(state.y.split_at(dofs))
@@ -142,9 +176,13 @@ impl StrandRun {
             Err(IdaError::Solver { t: reached, .. }) if self.ida.problem().stopped() => {
                 Err(FrameError::Interrupted { target: t, reached })
             }
-            Err(IdaError::Solver { name, t: reached, .. }) if name == "IDA_TOO_MUCH_WORK" => {
-                Err(FrameError::StepBudget { budget, target: t, reached })
-            }
+            Err(IdaError::Solver {
+                name, t: reached, ..
+            }) if name == "IDA_TOO_MUCH_WORK" => Err(FrameError::StepBudget {
+                budget,
+                target: t,
+                reached,
+            }),
             Err(e) => Err(e.into()),
         }
     }

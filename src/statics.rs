@@ -29,7 +29,12 @@ pub enum StaticsError {
 
 /// Solves `f(q, 0) = 0` from `q0`, scaling gravity from `1/steps` to 1 in `steps` steps.
 /// Converges when the generalized force is below `tol` (N m) in max-norm.
-pub fn equilibrium(model: &StrandModel, q0: &[f64], steps: usize, tol: f64) -> Result<Vec<f64>, StaticsError> {
+pub fn equilibrium(
+    model: &StrandModel,
+    q0: &[f64],
+    steps: usize,
+    tol: f64,
+) -> Result<Vec<f64>, StaticsError> {
     let dofs = q0.len();
     let mut q = q0.to_vec();
     let mut f = vec![0.0; dofs];
@@ -67,12 +72,19 @@ fn newton(
         dynamics.jacobian(0.0, &y, zero, jac);
         // dF2/dq = -df/dq: solve (dF2/dq) dq = f.
         let k = jac.view((dofs, 0), (dofs, dofs)).into_owned();
-        let dq = k.lu().solve(&DVector::from_column_slice(f)).ok_or(StaticsError::Singular(load))?;
+        let dq = k
+            .lu()
+            .solve(&DVector::from_column_slice(f))
+            .ok_or(StaticsError::Singular(load))?;
         for (qi, d) in q.iter_mut().zip(dq.iter()) {
             *qi += d;
         }
         if it == 49 {
-            return Err(StaticsError::NoConvergence { load, residual: norm, iterations: 50 });
+            return Err(StaticsError::NoConvergence {
+                load,
+                residual: norm,
+                iterations: 50,
+            });
         }
     }
     Ok(())

@@ -19,7 +19,12 @@ pub fn cantilever_omega(n: usize, ei: f64, rho_a: f64, length: f64) -> f64 {
 pub fn heavy_elastica_tip(alpha: f64, steps: usize) -> (f64, f64) {
     // State (theta, theta', x, z) in units s/L.
     let rhs = |s: f64, y: [f64; 4]| -> [f64; 4] {
-        [y[1], -alpha * (1.0 - s) * y[0].cos(), y[0].cos(), y[0].sin()]
+        [
+            y[1],
+            -alpha * (1.0 - s) * y[0].cos(),
+            y[0].cos(),
+            y[0].sin(),
+        ]
     };
     let shoot = |p: f64| -> [f64; 4] {
         let h = 1.0 / steps as f64;
@@ -31,7 +36,9 @@ pub fn heavy_elastica_tip(alpha: f64, steps: usize) -> (f64, f64) {
             let k2 = rhs(s + 0.5 * h, add(y, k1, 0.5 * h));
             let k3 = rhs(s + 0.5 * h, add(y, k2, 0.5 * h));
             let k4 = rhs(s + h, add(y, k3, h));
-            y = std::array::from_fn(|j| y[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]));
+            y = std::array::from_fn(|j| {
+                y[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+            });
         }
         y
     };

@@ -10,15 +10,21 @@ use nalgebra::{DMatrix, DVector, Vector3};
 
 fn curly(n: usize) -> StrandModel {
     let mut m = StrandModel::uniform(HairType::GC3, 0.12, n);
-    m.rest = (0..2 * n).map(|i| if i % 2 == 0 { 20.0 } else { 90.0 }).collect();
+    m.rest = (0..2 * n)
+        .map(|i| if i % 2 == 0 { 20.0 } else { 90.0 })
+        .collect();
     m.nu = 3e-5;
     m.gamma = 2e-11;
     m
 }
 
 fn state(n: usize, scale: f64) -> (Vec<f64>, Vec<f64>) {
-    let q = (0..2 * n).map(|i| scale * (1.3 * i as f64 + 0.4).sin()).collect();
-    let v = (0..2 * n).map(|i| 7.0 * (0.7 * i as f64 + 1.0).cos()).collect();
+    let q = (0..2 * n)
+        .map(|i| scale * (1.3 * i as f64 + 0.4).sin())
+        .collect();
+    let v = (0..2 * n)
+        .map(|i| 7.0 * (0.7 * i as f64 + 1.0).cos())
+        .collect();
     (q, v)
 }
 
@@ -53,7 +59,11 @@ fn mass_matrix_is_the_sum_of_j_transpose_j() {
             reference += j.transpose() * &j * (w * model.rho_a);
         }
         // Same sums in another order: rounding only, ~1e-15 relative.
-        assert!(rel(&m, &reference) < 1e-12, "N={n}: {:e}", rel(&m, &reference));
+        assert!(
+            rel(&m, &reference) < 1e-12,
+            "N={n}: {:e}",
+            rel(&m, &reference)
+        );
     }
 }
 
@@ -78,10 +88,16 @@ fn mass_matrix_is_symmetric_psd_and_singular_exactly_where_expected() {
     Handwritten::new(model.clone()).mass_matrix(&vec![0.0; 2 * n], &mut m);
     let e = sym_eig(&m);
     let top = e[2 * n - 1];
-    assert!(e[..n].iter().all(|x| x.abs() < 1e-13 * top), "straight: {e:?}");
+    assert!(
+        e[..n].iter().all(|x| x.abs() < 1e-13 * top),
+        "straight: {e:?}"
+    );
     assert!(e[n] > 1e-8 * top, "straight: {e:?}");
     for i in 0..n {
-        assert!(m[(2 * i, 2 * i)].abs() < 1e-14 * top, "twist {i} has inertia");
+        assert!(
+            m[(2 * i, 2 * i)].abs() < 1e-14 * top,
+            "twist {i} has inertia"
+        );
     }
     // Straight beyond segment 2 only: the twists of segments 3.. carry no inertia.
     let mut q = vec![0.0; 2 * n];
@@ -90,7 +106,10 @@ fn mass_matrix_is_symmetric_psd_and_singular_exactly_where_expected() {
     q[4] = 15.0;
     Handwritten::new(model.clone()).mass_matrix(&q, &mut m);
     for i in 3..n {
-        assert!(m.row(2 * i).abs().max() < 1e-14 * top, "twist {i} beyond the bend");
+        assert!(
+            m.row(2 * i).abs().max() < 1e-14 * top,
+            "twist {i} beyond the bend"
+        );
     }
     // Rotational inertia removes the singularity.
     let mut with_inertia = model.clone();
@@ -105,7 +124,10 @@ fn forces_match_the_textbook_sums() {
     let n = 4;
     let mut model = curly(n);
     let (q, v) = state(n, 45.0);
-    let contact = PointForce { s: 0.07, force: Vector3::new(0.01, -0.02, 0.005) };
+    let contact = PointForce {
+        s: 0.07,
+        force: Vector3::new(0.01, -0.02, 0.005),
+    };
     let mut solver = Handwritten::new(model.clone());
     solver.set_contact(Some(contact)).unwrap();
     let mut f = vec![0.0; 2 * n];
@@ -116,7 +138,10 @@ fn forces_match_the_textbook_sums() {
     for (s, w) in nodes(&model) {
         let j = point_jacobian(&model, &q, s);
         let dj = point_jacobian_derivative(&model, &q, s);
-        let jdot = dj.iter().enumerate().fold(DMatrix::zeros(3, 2 * n), |acc, (b, d)| acc + d * v[b]);
+        let jdot = dj
+            .iter()
+            .enumerate()
+            .fold(DMatrix::zeros(3, 2 * n), |acc, (b, d)| acc + d * v[b]);
         let g = DVector::from_column_slice(model.gravity.as_slice());
         let load = g * model.rho_a - &j * &vv * model.nu - jdot * &vv * model.rho_a;
         reference += j.transpose() * load * w;
@@ -144,7 +169,12 @@ fn jacobian_matches_central_differences_of_the_residual() {
     let y: Vec<f64> = q.iter().chain(&v).copied().collect();
     let yp: Vec<f64> = v.iter().chain(&q).map(|x| 0.3 * x).collect();
     let mut solver = Handwritten::new(model);
-    solver.set_contact(Some(PointForce { s: 0.05, force: Vector3::new(0.0, 0.01, 0.0) })).unwrap();
+    solver
+        .set_contact(Some(PointForce {
+            s: 0.05,
+            force: Vector3::new(0.0, 0.01, 0.0),
+        }))
+        .unwrap();
     let cj = 250.0;
     let mut jac = DMatrix::zeros(4 * n, 4 * n);
     solver.jacobian(cj, &y, &yp, &mut jac);
@@ -165,7 +195,11 @@ fn jacobian_matches_central_differences_of_the_residual() {
         }
     }
     // Central differences: O(h^2) truncation, ~1e-8 relative for these scales.
-    assert!(rel(&jac, &fd) < 1e-6, "Jacobian vs FD: {:e}", rel(&jac, &fd));
+    assert!(
+        rel(&jac, &fd) < 1e-6,
+        "Jacobian vs FD: {:e}",
+        rel(&jac, &fd)
+    );
 }
 
 #[test]
@@ -178,7 +212,9 @@ fn rest_shape_without_gravity_is_an_equilibrium_helix() {
     solver.residual(&y, &[0.0; 20], &mut res);
     assert!(res.iter().all(|r| r.abs() < 1e-25), "{res:?}");
     // And its centreline is one helix: constant curvature means equal chords.
-    let chord = |s: f64| (centreline(&model, &model.rest, s + 0.01).0 - centreline(&model, &model.rest, s).0).norm();
+    let chord = |s: f64| {
+        (centreline(&model, &model.rest, s + 0.01).0 - centreline(&model, &model.rest, s).0).norm()
+    };
     assert!((chord(0.0) - chord(0.07)).abs() < 1e-15);
 }
 
@@ -198,7 +234,9 @@ fn consistent_start_settles_the_algebraic_twist_rates() {
         m.rest[2 * q] = twist;
     }
     let q0 = vec![0.0; 2 * n];
-    let v0: Vec<f64> = (0..2 * n).map(|i| if i % 2 == 0 { 0.0 } else { 0.3 }).collect();
+    let v0: Vec<f64> = (0..2 * n)
+        .map(|i| if i % 2 == 0 { 0.0 } else { 0.3 })
+        .collect();
     let y0: Vec<f64> = q0.iter().chain(&v0).copied().collect();
     let mut problem = StrandProblem::new(Box::new(Handwritten::new(m.clone())));
     let (y, yp) = problem.consistent_start(&y0).unwrap();
@@ -207,10 +245,16 @@ fn consistent_start_settles_the_algebraic_twist_rates() {
         let v = y[2 * n + i];
         if i % 2 == 0 {
             // Linear equation solved by one Newton step: rounding only.
-            assert!((v - exact).abs() <= 1e-9 * exact, "twist rate {i}: {v} vs {exact}");
+            assert!(
+                (v - exact).abs() <= 1e-9 * exact,
+                "twist rate {i}: {v} vs {exact}"
+            );
         } else {
             // Kept up to the rounding of the null basis (the update is of size `exact`).
-            assert!((v - 0.3).abs() <= 1e-14 * exact, "bend rate {i}: {v}, must stay 0.3");
+            assert!(
+                (v - 0.3).abs() <= 1e-14 * exact,
+                "bend rate {i}: {v}, must stay 0.3"
+            );
         }
     }
     // The residual vanishes at the consistent start (kinematic rows exactly, dynamic rows to
@@ -224,12 +268,20 @@ fn consistent_start_settles_the_algebraic_twist_rates() {
     // Starting again from the consistent state (a restart): accepted and kept, although the
     // twist rows, the only forces on this vertical strand, are then pure rounding noise.
     let (y2, _) = problem.consistent_start(&y).unwrap();
-    assert!(y2.iter().zip(&y).all(|(a, b)| (a - b).abs() <= 1e-12 * exact), "{y2:?} vs {y:?}");
+    assert!(
+        y2.iter()
+            .zip(&y)
+            .all(|(a, b)| (a - b).abs() <= 1e-12 * exact),
+        "{y2:?} vs {y:?}"
+    );
 
     m.gamma = 0.0;
     let mut problem = StrandProblem::new(Box::new(Handwritten::new(m.clone())));
     let err = problem.consistent_start(&y0).unwrap_err();
-    assert!(matches!(err, StartError::Index2 { directions, .. } if directions == n), "{err}");
+    assert!(
+        matches!(err, StartError::Index2 { directions, .. } if directions == n),
+        "{err}"
+    );
     // With the twist at rest the constraint holds: accepted, rates untouched.
     m.rest = vec![0.0; 2 * n];
     let mut problem = StrandProblem::new(Box::new(Handwritten::new(m)));

@@ -50,10 +50,36 @@ fn model_for(n: usize, lengths: Lengths, terms: Terms, unit: bool, rng: &mut Rng
         m.lengths = w.iter().map(|x| total * x / s).collect();
     }
     m.gamma = if terms.damping { m.ei * 0.01 } else { 0.0 };
-    m.nu = if terms.drag { if unit { 0.3 } else { 1e-5 } } else { 0.0 };
-    m.rho_i = if terms.rot_inertia { if unit { 0.05 } else { 1e-13 } } else { 0.0 };
-    m.gravity = if terms.gravity { Vector3::new(0.3, -1.2, -9.81) } else { Vector3::zeros() };
-    m.rest = if terms.rest { (0..2 * n).map(|_| rng.sym(if unit { 5.0 } else { 50.0 })).collect() } else { vec![0.0; 2 * n] };
+    m.nu = if terms.drag {
+        if unit {
+            0.3
+        } else {
+            1e-5
+        }
+    } else {
+        0.0
+    };
+    m.rho_i = if terms.rot_inertia {
+        if unit {
+            0.05
+        } else {
+            1e-13
+        }
+    } else {
+        0.0
+    };
+    m.gravity = if terms.gravity {
+        Vector3::new(0.3, -1.2, -9.81)
+    } else {
+        Vector3::zeros()
+    };
+    m.rest = if terms.rest {
+        (0..2 * n)
+            .map(|_| rng.sym(if unit { 5.0 } else { 50.0 }))
+            .collect()
+    } else {
+        vec![0.0; 2 * n]
+    };
     // A tilted root frame (a rotation about an oblique axis).
     let axis = Vector3::new(0.3, -0.5, 0.8).normalize();
     let r = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), 0.7);
@@ -99,7 +125,12 @@ fn state(model: &StrandModel, kind: usize, rng: &mut Rng) -> (Vec<f64>, Vec<f64>
 }
 
 fn rel(a: &[f64], b: &[f64]) -> f64 {
-    let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+    let num: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt();
     let den: f64 = b.iter().map(|y| y * y).sum::<f64>().sqrt();
     if den == 0.0 {
         num
@@ -109,7 +140,10 @@ fn rel(a: &[f64], b: &[f64]) -> f64 {
 }
 
 fn contact_for(model: &StrandModel, rng: &mut Rng) -> PointForce {
-    PointForce { s: model.length() * (0.1 + 0.85 * rng.next()), force: Vector3::new(rng.sym(1e-3), rng.sym(1e-3), rng.sym(1e-3)) }
+    PointForce {
+        s: model.length() * (0.1 + 0.85 * rng.next()),
+        force: Vector3::new(rng.sym(1e-3), rng.sym(1e-3), rng.sym(1e-3)),
+    }
 }
 
 /// Largest relative differences seen (residual, Jacobian, mass matrix, forces, centreline and
@@ -145,7 +179,11 @@ fn compare(case: &Case, unit: bool, seed: u64) -> [f64; 5] {
             let bottom = |j: &DMatrix<f64>| j.rows(d, d).iter().copied().collect::<Vec<f64>>();
             let e = rel(j1.as_slice(), j2.as_slice()).max(rel(&bottom(&j1), &bottom(&j2)));
             worst[1] = worst[1].max(e);
-            assert!(e < TOL, "{what}: jacobian differs by {e:e}\n{}", (&j1 - &j2).abs().max());
+            assert!(
+                e < TOL,
+                "{what}: jacobian differs by {e:e}\n{}",
+                (&j1 - &j2).abs().max()
+            );
             let (mut m1, mut m2) = (DMatrix::zeros(d, d), DMatrix::zeros(d, d));
             gen.mass_matrix(&y[..d], &mut m1);
             hw.mass_matrix(&y[..d], &mut m2);
@@ -158,8 +196,19 @@ fn compare(case: &Case, unit: bool, seed: u64) -> [f64; 5] {
             // f vanishes exactly for a straight strand without loads (N = 1, no terms): then
             // one side is 0 and the other rounding noise (3e-18). Measure against the scale of
             // the equations of motion (same units) when that is larger.
-            let scale = f2.iter().map(|x| x * x).sum::<f64>().sqrt().max(r2[d..].iter().map(|x| x * x).sum::<f64>().sqrt());
-            let e = f1.iter().zip(&f2).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt() / scale;
+            let scale = f2
+                .iter()
+                .map(|x| x * x)
+                .sum::<f64>()
+                .sqrt()
+                .max(r2[d..].iter().map(|x| x * x).sum::<f64>().sqrt());
+            let e = f1
+                .iter()
+                .zip(&f2)
+                .map(|(x, y)| (x - y).powi(2))
+                .sum::<f64>()
+                .sqrt()
+                / scale;
             worst[3] = worst[3].max(e);
             assert!(e < TOL, "{what}: forces differ by {e:e}\n{f1:?}\n{f2:?}");
             // Placement: the centreline and J(s) at a contact point, including both ends,
@@ -168,13 +217,25 @@ fn compare(case: &Case, unit: bool, seed: u64) -> [f64; 5] {
             let q = &y[..d];
             let (p1, p2) = (gen.centreline(q, 3), hw.centreline(q, 3));
             assert_eq!(p1.len(), 3 * spec.segments + 1);
-            let flat = |p: &[Vector3<f64>]| p.iter().flat_map(|x| (x - model.root).iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>();
+            let flat = |p: &[Vector3<f64>]| {
+                p.iter()
+                    .flat_map(|x| (x - model.root).iter().copied().collect::<Vec<_>>())
+                    .collect::<Vec<_>>()
+            };
             let mut e = rel(&flat(&p1), &flat(&p2));
-            for s in [0.0, model.lengths[0], model.length() * rng.next(), model.length()] {
+            for s in [
+                0.0,
+                model.lengths[0],
+                model.length() * rng.next(),
+                model.length(),
+            ] {
                 let (mut ja, mut jb) = (DMatrix::zeros(3, d), DMatrix::zeros(3, d));
                 let ra = gen.point_jacobian(q, s, &mut ja);
                 let rb = hw.point_jacobian(q, s, &mut jb);
-                e = e.max(rel((ra - model.root).as_slice(), (rb - model.root).as_slice()));
+                e = e.max(rel(
+                    (ra - model.root).as_slice(),
+                    (rb - model.root).as_slice(),
+                ));
                 e = e.max(rel(ja.as_slice(), jb.as_slice()));
             }
             worst[4] = worst[4].max(e);
@@ -192,7 +253,8 @@ fn central_differences(case: &Case, seed: u64) {
     let model = model_for(spec.segments, spec.lengths, spec.terms, true, &mut rng);
     let mut gen = generated_with(case.set, &model, spec.terms.contact).unwrap();
     if spec.terms.contact {
-        gen.set_contact(Some(contact_for(&model, &mut rng))).unwrap();
+        gen.set_contact(Some(contact_for(&model, &mut rng)))
+            .unwrap();
     }
     let d = model.dofs();
     let (y, yp) = state(&model, 0, &mut rng);
@@ -220,7 +282,11 @@ fn central_differences(case: &Case, seed: u64) {
     // the step choice); an error in one derivative term is of the order of the term itself.
     let bottom = |j: &DMatrix<f64>| j.rows(d, d).iter().copied().collect::<Vec<f64>>();
     let e = rel(jac.as_slice(), fd.as_slice()).max(rel(&bottom(&jac), &bottom(&fd)));
-    assert!(e < 1e-7, "{}: jacobian vs central differences: {e:e}", spec.name());
+    assert!(
+        e < 1e-7,
+        "{}: jacobian vs central differences: {e:e}",
+        spec.name()
+    );
 }
 
 /// One configuration of the recursion: a kernel set and what the run-time data make of it.
@@ -237,8 +303,21 @@ fn cases() -> Vec<Case> {
     for set in kernel_sets() {
         for n in [1, 2, 5, 13, 24] {
             for (lengths, runtime) in [(Lengths::Uniform, true), (Lengths::Given, false)] {
-                let terms = Terms { gravity: runtime, rest: runtime, damping: runtime, ..set.key.terms() };
-                v.push(Case { set, spec: SolverSpec { segments: n, quadrature: set.key.quadrature, lengths, terms } });
+                let terms = Terms {
+                    gravity: runtime,
+                    rest: runtime,
+                    damping: runtime,
+                    ..set.key.terms()
+                };
+                v.push(Case {
+                    set,
+                    spec: SolverSpec {
+                        segments: n,
+                        quadrature: set.key.quadrature,
+                        lengths,
+                        terms,
+                    },
+                });
             }
         }
     }
@@ -255,11 +334,19 @@ fn generated_jacobian_matches_central_differences() {
 #[test]
 fn every_kernel_set_matches_handwritten() {
     // The three shipped sets; a test that found none would prove nothing.
-    assert!(kernel_sets().len() >= 3, "kernel sets compiled in: {:?}", kernel_sets());
+    assert!(
+        kernel_sets().len() >= 3,
+        "kernel sets compiled in: {:?}",
+        kernel_sets()
+    );
     for (i, case) in cases().iter().enumerate() {
         let a = compare(case, true, 17 + i as u64);
         let b = compare(case, false, 1017 + i as u64);
-        let w: Vec<String> = a.iter().zip(b).map(|(x, y)| format!("{:.1e}", x.max(y))).collect();
+        let w: Vec<String> = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| format!("{:.1e}", x.max(y)))
+            .collect();
         eprintln!(
             "{:<44} {:<36} worst relative difference: residual {}, jacobian {}, mass {}, forces {}, placement {}",
             case.spec.name(),

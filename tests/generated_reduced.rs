@@ -7,8 +7,11 @@
 //! largest terms.
 
 use hairhandle::model::{HairType, StrandModel};
-use hairhandle::solver::{find_kernels, generated_with, kernel_sets, required_terms, solver_for, solver_for_needs, SolverKind};
 use hairhandle::solver::KernelSet;
+use hairhandle::solver::{
+    find_kernels, generated_with, kernel_sets, required_terms, solver_for, solver_for_needs,
+    SolverKind,
+};
 use nalgebra::DMatrix;
 
 fn hanging(n: usize) -> StrandModel {
@@ -18,23 +21,41 @@ fn hanging(n: usize) -> StrandModel {
 }
 
 fn by_name(name: &str) -> &'static KernelSet {
-    kernel_sets().into_iter().find(|k| k.key.name() == name).expect(name)
+    kernel_sets()
+        .into_iter()
+        .find(|k| k.key.name() == name)
+        .expect(name)
 }
 
 fn rel(a: &[f64], b: &[f64]) -> f64 {
-    let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
-    num / b.iter().map(|y| y * y).sum::<f64>().sqrt().max(f64::MIN_POSITIVE)
+    let num: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    num / b
+        .iter()
+        .map(|y| y * y)
+        .sum::<f64>()
+        .sqrt()
+        .max(f64::MIN_POSITIVE)
 }
 
 #[test]
 fn reduced_matches_full_on_its_scene() {
     let model = hanging(10);
     let mut reduced = generated_with(by_name("kernels-g4-plain"), &model, false).unwrap();
-    let mut full = generated_with(by_name("kernels-g4-drag+rotinertia+contact"), &model, false).unwrap();
+    let mut full =
+        generated_with(by_name("kernels-g4-drag+rotinertia+contact"), &model, false).unwrap();
     let d = model.dofs();
     for trial in 0..5 {
-        let y: Vec<f64> = (0..2 * d).map(|i| 40.0 * ((i * 7 + trial) as f64 * 0.61).sin()).collect();
-        let yp: Vec<f64> = (0..2 * d).map(|i| 300.0 * ((i * 3 + trial) as f64 * 1.37).cos()).collect();
+        let y: Vec<f64> = (0..2 * d)
+            .map(|i| 40.0 * ((i * 7 + trial) as f64 * 0.61).sin())
+            .collect();
+        let yp: Vec<f64> = (0..2 * d)
+            .map(|i| 300.0 * ((i * 3 + trial) as f64 * 1.37).cos())
+            .collect();
         let (mut r1, mut r2) = (vec![0.0; 2 * d], vec![0.0; 2 * d]);
         reduced.residual(&y, &yp, &mut r1);
         full.residual(&y, &yp, &mut r2);
@@ -61,23 +82,41 @@ fn selection_picks_the_cheapest_cover() {
     let k = find_kernels(&model, required_terms(&model, false)).unwrap();
     assert_eq!(k.key.name(), "kernels-g4-plain");
     assert_eq!(
-        solver_for_needs(&model, SolverKind::Generated, false).unwrap().name(),
+        solver_for_needs(&model, SolverKind::Generated, false)
+            .unwrap()
+            .name(),
         "generated n10-g4-uniform-gravity+damping (kernels-g4-plain)"
     );
     // A contact needs the full set; drag the next cheapest cover.
-    assert!(solver_for(&model, SolverKind::Generated).unwrap().name().ends_with("(kernels-g4-drag+rotinertia+contact)"));
+    assert!(solver_for(&model, SolverKind::Generated)
+        .unwrap()
+        .name()
+        .ends_with("(kernels-g4-drag+rotinertia+contact)"));
     let mut dragged = model.clone();
     dragged.nu = 1e-5;
-    assert!(solver_for_needs(&dragged, SolverKind::Generated, false).unwrap().name().ends_with("(kernels-g4-drag)"));
+    assert!(solver_for_needs(&dragged, SolverKind::Generated, false)
+        .unwrap()
+        .name()
+        .ends_with("(kernels-g4-drag)"));
     dragged.rho_i = 1e-13;
     assert!(solver_for_needs(&dragged, SolverKind::Generated, false)
         .unwrap()
         .name()
         .ends_with("(kernels-g4-drag+rotinertia+contact)"));
-    assert_eq!(solver_for(&model, SolverKind::Handwritten).unwrap().name(), "handwritten");
+    assert_eq!(
+        solver_for(&model, SolverKind::Handwritten).unwrap().name(),
+        "handwritten"
+    );
     // Each reduced set has fewer operations per residual kernel than the full one. (Between
     // the two reduced sets the optimiser's Horner search decides: plain has 1513, drag 1425.)
-    let ops = |name: &str| by_name(name).ops.iter().find(|(k, _)| *k == "fwd").unwrap().1;
+    let ops = |name: &str| {
+        by_name(name)
+            .ops
+            .iter()
+            .find(|(k, _)| *k == "fwd")
+            .unwrap()
+            .1
+    };
     let full = ops("kernels-g4-drag+rotinertia+contact");
     assert!(ops("kernels-g4-plain") < full && ops("kernels-g4-drag") < full);
 }
@@ -87,14 +126,29 @@ fn reduced_solver_refuses_a_contact() {
     let model = hanging(10);
     let mut s = solver_for_needs(&model, SolverKind::Generated, false).unwrap();
     let err = s
-        .set_contact(Some(hairhandle::dynamics::PointForce { s: 0.05, force: nalgebra::Vector3::new(0.0, 0.0, 1e-3) }))
+        .set_contact(Some(hairhandle::dynamics::PointForce {
+            s: 0.05,
+            force: nalgebra::Vector3::new(0.0, 0.0, 1e-3),
+        }))
         .unwrap_err();
-    assert!(err.to_string().contains("without the contact term"), "{err}");
+    assert!(
+        err.to_string().contains("without the contact term"),
+        "{err}"
+    );
     assert!(err.solver.contains("kernels-g4-plain"), "{}", err.solver);
     // Clearing is always fine, and the solver still works.
     s.set_contact(None).unwrap();
     // A haptic strand refuses such a solver at construction, not at the first touch.
     let d = model.dofs();
-    let e = hairhandle::interaction::CoupledStrand::new(s, 0.0, &vec![0.0; d], &vec![0.0; d], 1e-6, 1e-8).err().expect("refused");
+    let e = hairhandle::interaction::CoupledStrand::new(
+        s,
+        0.0,
+        &vec![0.0; d],
+        &vec![0.0; d],
+        1e-6,
+        1e-8,
+    )
+    .err()
+    .expect("refused");
     assert!(e.to_string().contains("without the contact term"), "{e}");
 }

@@ -13,13 +13,23 @@ use std::path::Path;
 #[test]
 fn scenes_agree_with_handwritten() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
-    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
     files.sort();
     assert!(!files.is_empty());
-    for file in files.iter().filter(|p| p.extension().is_some_and(|x| x == "toml")) {
+    for file in files
+        .iter()
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+    {
         let scene = Scene::load(file).unwrap_or_else(|e| panic!("{e}"));
         let (model, q0) = scene.strands[0].clone();
-        let tol = Tolerances { rtol: 1e-6, atol: 1e-8, analytic_jacobian: true };
+        let tol = Tolerances {
+            rtol: 1e-6,
+            atol: 1e-8,
+            analytic_jacobian: true,
+        };
         let t_end = scene.duration.min(0.02);
         let mut ends = Vec::new();
         for kind in [SolverKind::Generated, SolverKind::Handwritten] {
@@ -28,10 +38,22 @@ fn scenes_agree_with_handwritten() {
             let (q, _) = run.advance(t_end).unwrap();
             ends.push(q.to_vec());
         }
-        let diff: f64 = ends[0].iter().zip(&ends[1]).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+        let diff: f64 = ends[0]
+            .iter()
+            .zip(&ends[1])
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt();
         let norm: f64 = ends[1].iter().map(|b| b * b).sum::<f64>().sqrt();
         let bound = 100.0 * tol.rtol * norm + 100.0 * tol.atol;
-        eprintln!("{}: |q_gen - q_hw| = {diff:.2e} (bound {bound:.2e}) at t = {t_end}", file.display());
-        assert!(diff <= bound, "{}: trajectories differ by {diff:e} > {bound:e}", file.display());
+        eprintln!(
+            "{}: |q_gen - q_hw| = {diff:.2e} (bound {bound:.2e}) at t = {t_end}",
+            file.display()
+        );
+        assert!(
+            diff <= bound,
+            "{}: trajectories differ by {diff:e} > {bound:e}",
+            file.display()
+        );
     }
 }

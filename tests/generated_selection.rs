@@ -10,7 +10,8 @@ use hairhandle::solver::{solver_for, solver_for_needs, SolverError, SolverKind};
 fn every_segment_count_has_a_generated_solver() {
     for n in 1..=MAX_SEGMENTS {
         let model = StrandModel::uniform(HairType::GA1, 0.1, n);
-        let mut s = solver_for(&model, SolverKind::Generated).unwrap_or_else(|e| panic!("N = {n}: {e}"));
+        let mut s =
+            solver_for(&model, SolverKind::Generated).unwrap_or_else(|e| panic!("N = {n}: {e}"));
         assert_eq!(s.name(), format!("generated n{n}-g4-uniform-gravity+drag+contact+rotinertia+damping (kernels-g4-drag+rotinertia+contact)"));
         // It evaluates: the hanging straight strand at rest feels only gravity.
         let d = 2 * n;
@@ -26,23 +27,39 @@ fn the_cheapest_covering_set_is_chosen_and_named() {
     let mut m = StrandModel::uniform(HairType::GA1, 0.1, 24);
     m.nu = 0.0;
     let s = solver_for_needs(&m, SolverKind::Generated, false).unwrap();
-    assert_eq!(s.name(), "generated n24-g4-uniform-gravity+damping (kernels-g4-plain)");
+    assert_eq!(
+        s.name(),
+        "generated n24-g4-uniform-gravity+damping (kernels-g4-plain)"
+    );
     m.nu = 1e-5;
     let s = solver_for_needs(&m, SolverKind::Generated, false).unwrap();
-    assert_eq!(s.name(), "generated n24-g4-uniform-gravity+drag+damping (kernels-g4-drag)");
+    assert_eq!(
+        s.name(),
+        "generated n24-g4-uniform-gravity+drag+damping (kernels-g4-drag)"
+    );
     m.lengths = (1..=24).map(|i| 0.1 * i as f64 / 300.0).collect();
     let s = solver_for_needs(&m, SolverKind::Generated, false).unwrap();
-    assert_eq!(s.name(), "generated n24-g4-given-gravity+drag+damping (kernels-g4-drag)");
+    assert_eq!(
+        s.name(),
+        "generated n24-g4-given-gravity+drag+damping (kernels-g4-drag)"
+    );
 }
 
 #[test]
 fn missing_kernel_set_names_the_command() {
     let mut m = StrandModel::uniform(HairType::GA1, 0.1, 3);
     m.quadrature = 6;
-    let err = solver_for(&m, SolverKind::Generated).err().expect("no g6 kernel set is committed");
+    let err = solver_for(&m, SolverKind::Generated)
+        .err()
+        .expect("no g6 kernel set is committed");
     assert!(matches!(err, SolverError::NotGenerated { .. }));
     let msg = err.to_string();
-    assert!(msg.contains("cargo run -p hairhandle-codegen --release -- --quadrature 6 --terms drag,contact"), "{msg}");
+    assert!(
+        msg.contains(
+            "cargo run -p hairhandle-codegen --release -- --quadrature 6 --terms drag,contact"
+        ),
+        "{msg}"
+    );
     assert!(msg.contains("kernels-g6-drag+contact"), "{msg}");
     // The hand-written solver serves any quadrature.
     assert!(solver_for(&m, SolverKind::Handwritten).is_ok());

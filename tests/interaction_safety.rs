@@ -8,9 +8,9 @@
 use hairhandle::dynamics::{ContactUnsupported, PointForce, StrandDynamics};
 use hairhandle::haptics::{Command, CommandLog, DeviceInfo, RecordingDevice};
 use hairhandle::interaction::{
-    comb_session, triple_buffer, CombSession, ContactCommand, ControlState,
-    DynamicsFactory, HapticConfig, HapticLoop, Interaction, InteractionConfig, SimConfig, SimLoop,
-    StrandFrame, StrokeSpeeds, WispConfig,
+    comb_session, triple_buffer, CombSession, ContactCommand, ControlState, DynamicsFactory,
+    HapticConfig, HapticLoop, Interaction, InteractionConfig, SimConfig, SimLoop, StrandFrame,
+    StrokeSpeeds, WispConfig,
 };
 use hairhandle::model::{HairType, StrandModel};
 use hairhandle::solver::SolverKind;
@@ -354,11 +354,27 @@ fn damping_above_the_guard_limit_is_scaled_once() {
     let (dev, _log, _) = device(&session);
     let (cmd_tx, cmd_rx) = triple_buffer(ContactCommand::initial(HairType::H2));
     let (frame_tx, frame_rx) = triple_buffer(StrandFrame::default());
-    let sim_config = SimConfig { hair: HairType::H2, ..config.sim.clone() };
+    let sim_config = SimConfig {
+        hair: HairType::H2,
+        ..config.sim.clone()
+    };
     let mut sim = SimLoop::new(sim_config, cmd_rx, vec![frame_tx], 0.0).unwrap();
-    let guard = hairhandle::haptics::GuardConfig { max_damping: 5.0, ..hairhandle::haptics::GuardConfig::for_device(&DeviceInfo::omega3()) };
-    let haptic_config = HapticConfig { guard: Some(guard), ..HapticConfig::default() };
-    let mut haptic = HapticLoop::new(dev, &haptic_config, frame_rx, cmd_tx, ControlState::new(HairType::H2)).unwrap();
+    let guard = hairhandle::haptics::GuardConfig {
+        max_damping: 5.0,
+        ..hairhandle::haptics::GuardConfig::for_device(&DeviceInfo::omega3())
+    };
+    let haptic_config = HapticConfig {
+        guard: Some(guard),
+        ..HapticConfig::default()
+    };
+    let mut haptic = HapticLoop::new(
+        dev,
+        &haptic_config,
+        frame_rx,
+        cmd_tx,
+        ControlState::new(HairType::H2),
+    )
+    .unwrap();
     let controls = ControlState::new(HairType::H2);
     let (mut checked, mut since) = (0, None);
     for k in 0..1500u64 {
@@ -373,7 +389,11 @@ fn damping_above_the_guard_limit_is_scaled_once() {
             let expected = law.device_force().norm();
             if t - t0 > 0.06 && expected > 1e-3 && expected < 10.0 {
                 // Same vector up to the device mapping (a rotation): rounding only.
-                assert!((r.sent.norm() - expected).abs() <= 1e-12 * expected, "tick {k}: sent {} N, law {expected} N", r.sent.norm());
+                assert!(
+                    (r.sent.norm() - expected).abs() <= 1e-12 * expected,
+                    "tick {k}: sent {} N, law {expected} N",
+                    r.sent.norm()
+                );
                 checked += 1;
             }
         }

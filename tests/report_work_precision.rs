@@ -9,7 +9,13 @@ use hairhandle::solver::SolverKind;
 use nalgebra::Vector3;
 
 fn quick_hanging() -> Report {
-    work_precision(&Config { scenes: vec!["hanging".into()], quick: true, repeats: 1, progress: false }).unwrap()
+    work_precision(&Config {
+        scenes: vec!["hanging".into()],
+        quick: true,
+        repeats: 1,
+        progress: false,
+    })
+    .unwrap()
 }
 
 fn sweep<'a>(report: &'a Report, equations: SolverKind, jacobian: &str) -> Vec<&'a Row> {
@@ -31,7 +37,10 @@ fn quick_report_properties_and_files() {
     for jacobian in ["analytic", "dq"] {
         let rows = sweep(&report, SolverKind::Handwritten, jacobian);
         assert_eq!(rows.len(), rtols.len(), "{jacobian}");
-        let errs: Vec<f64> = rows.iter().map(|r| r.errors.expect("finished").series_max).collect();
+        let errs: Vec<f64> = rows
+            .iter()
+            .map(|r| r.errors.expect("finished").series_max)
+            .collect();
         for w in errs.windows(2) {
             assert!(w[1] < w[0], "{jacobian}: error does not decrease: {errs:?}");
         }
@@ -42,7 +51,10 @@ fn quick_report_properties_and_files() {
             assert!(r.counters.steps > 0 && r.counters.jacobian_evals > 0);
             // The difference-quotient Jacobian costs 4N = 40 residuals per evaluation.
             if jacobian == "dq" {
-                assert_eq!(r.counters.jacobian_residual_evals, 40 * r.counters.jacobian_evals);
+                assert_eq!(
+                    r.counters.jacobian_residual_evals,
+                    40 * r.counters.jacobian_evals
+                );
             } else {
                 assert_eq!(r.counters.jacobian_residual_evals, 0);
             }
@@ -52,17 +64,28 @@ fn quick_report_properties_and_files() {
     // 2. Reference self-consistency: the G4 reference (rtol 1e-12) and its check (1e-13) agree
     //    to within a tenth of the smallest error the sweep measures, so every error in the
     //    table is the run's own to 10 %.
-    let check = report.references.iter().find(|r| r.quadrature == 4).unwrap();
+    let check = report
+        .references
+        .iter()
+        .find(|r| r.quadrature == 4)
+        .unwrap();
     let diff = check.difference.expect("both finished").series_max;
     let smallest = report
         .rows_of("hanging", Family::Solver)
         .iter()
         .filter_map(|r| r.errors.map(|e| e.series_max))
         .fold(f64::INFINITY, f64::min);
-    assert!(diff <= 0.1 * smallest, "reference difference {diff:e} vs smallest error {smallest:e}");
+    assert!(
+        diff <= 0.1 * smallest,
+        "reference difference {diff:e} vs smallest error {smallest:e}"
+    );
 
     // 3. Generated equations: unavailable (typed) or measured like the hand-written ones.
-    for r in report.rows_of("hanging", Family::Solver).iter().filter(|r| r.equations == SolverKind::Generated) {
+    for r in report
+        .rows_of("hanging", Family::Solver)
+        .iter()
+        .filter(|r| r.equations == SolverKind::Generated)
+    {
         match &r.outcome {
             Outcome::Rejected { kind, .. } => assert_eq!(kind, "Unavailable"),
             o => assert!(o.finished() && r.errors.is_some(), "{o}"),
@@ -98,12 +121,21 @@ fn quick_report_properties_and_files() {
 
     // 6. Files.
     let dir = tempfile::tempdir().unwrap();
-    let files = report.write(dir.path(), "hairhandle report work-precision --quick --scene hanging").unwrap();
+    let files = report
+        .write(
+            dir.path(),
+            "hairhandle report work-precision --quick --scene hanging",
+        )
+        .unwrap();
     let csv = std::fs::read_to_string(dir.path().join("work_precision.csv")).unwrap();
     assert!(csv.starts_with("scene,family,scheme,equations,jacobian,quadrature,rtol"));
     assert_eq!(csv.lines().count(), 1 + report.rows.len());
     let md = std::fs::read_to_string(dir.path().join("work_precision.md")).unwrap();
-    assert!(md.contains("## References") && md.contains("Fixed-step schemes") && md.contains("quadrature order"));
+    assert!(
+        md.contains("## References")
+            && md.contains("Fixed-step schemes")
+            && md.contains("quadrature order")
+    );
     let svg = std::fs::read_to_string(dir.path().join("work_precision.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("polyline"));
     // The PNG's labels use the crate's bitmap font, so it is drawn on any machine.
@@ -116,7 +148,13 @@ fn quick_report_properties_and_files() {
 
 #[test]
 fn unknown_scene_is_a_typed_error() {
-    let err = work_precision(&Config { scenes: vec!["bald".into()], quick: true, repeats: 1, progress: false }).unwrap_err();
+    let err = work_precision(&Config {
+        scenes: vec!["bald".into()],
+        quick: true,
+        repeats: 1,
+        progress: false,
+    })
+    .unwrap_err();
     assert!(matches!(err, ReportError::UnknownScene(..)), "{err}");
     assert!(err.to_string().contains("hanging, curly, combing, long"));
 }
@@ -141,8 +179,22 @@ fn short_spec(duration: f64, samples: usize) -> RunSpec {
 #[test]
 fn implicit_euler_is_first_order() {
     let spec = short_spec(0.01, 2);
-    let reference = integrate(&spec, Method::Ida { rtol: 1e-11, atol: 1e-11, analytic_jacobian: true });
-    let e = |h: f64| error_norms(&integrate(&spec, Method::LinearlyImplicitEuler { h }), &reference).unwrap().final_max;
+    let reference = integrate(
+        &spec,
+        Method::Ida {
+            rtol: 1e-11,
+            atol: 1e-11,
+            analytic_jacobian: true,
+        },
+    );
+    let e = |h: f64| {
+        error_norms(
+            &integrate(&spec, Method::LinearlyImplicitEuler { h }),
+            &reference,
+        )
+        .unwrap()
+        .final_max
+    };
     let ratio = e(2e-4) / e(1e-4);
     assert!((ratio - 2.0).abs() < 0.3, "ratio {ratio}");
 }
@@ -152,14 +204,36 @@ fn implicit_euler_is_first_order() {
 #[test]
 fn step_contact_restarts_at_the_switch() {
     let mut spec = short_spec(0.004, 4);
-    let free = integrate(&spec, Method::Ida { rtol: 1e-9, atol: 1e-9, analytic_jacobian: true });
-    spec.contact = Some(ContactScript::Step { t_on: 0.002, s: 0.05, force: Vector3::new(5e-6, 0.0, 0.0) });
-    let pushed = integrate(&spec, Method::Ida { rtol: 1e-9, atol: 1e-9, analytic_jacobian: true });
+    let free = integrate(
+        &spec,
+        Method::Ida {
+            rtol: 1e-9,
+            atol: 1e-9,
+            analytic_jacobian: true,
+        },
+    );
+    spec.contact = Some(ContactScript::Step {
+        t_on: 0.002,
+        s: 0.05,
+        force: Vector3::new(5e-6, 0.0, 0.0),
+    });
+    let pushed = integrate(
+        &spec,
+        Method::Ida {
+            rtol: 1e-9,
+            atol: 1e-9,
+            analytic_jacobian: true,
+        },
+    );
     assert!(free.outcome.finished() && pushed.outcome.finished());
-    let tip = |traj: &hairhandle::report::runner::Trajectory, k: usize| *traj.points[k].last().unwrap();
+    let tip =
+        |traj: &hairhandle::report::runner::Trajectory, k: usize| *traj.points[k].last().unwrap();
     // Samples at 1, 2 ms: before and at the switch (1e-9 m: a few times the tolerance in m).
     for k in 1..=2 {
-        assert!((tip(&free, k) - tip(&pushed, k)).norm() < 1e-9, "sample {k}");
+        assert!(
+            (tip(&free, k) - tip(&pushed, k)).norm() < 1e-9,
+            "sample {k}"
+        );
     }
     // 2 ms after the switch the 5 uN force has moved the tip along +x by a visible amount.
     assert!(tip(&pushed, 4).x - tip(&free, 4).x > 1e-6);
@@ -182,29 +256,92 @@ fn stroke_script() {
 #[test]
 fn runner_rejects_bad_specs() {
     let mut spec = short_spec(0.0, 2);
-    assert!(matches!(integrate(&spec, Method::Ida { rtol: 1e-6, atol: 1e-6, analytic_jacobian: true }).outcome, Outcome::Rejected { .. }));
+    assert!(matches!(
+        integrate(
+            &spec,
+            Method::Ida {
+                rtol: 1e-6,
+                atol: 1e-6,
+                analytic_jacobian: true
+            }
+        )
+        .outcome,
+        Outcome::Rejected { .. }
+    ));
     spec.duration = 0.01;
     spec.q0[0] = f64::NAN;
     for m in [
-        Method::Ida { rtol: 1e-6, atol: 1e-6, analytic_jacobian: true },
+        Method::Ida {
+            rtol: 1e-6,
+            atol: 1e-6,
+            analytic_jacobian: true,
+        },
         Method::SymplecticEuler { h: 1e-3 },
         Method::LinearlyImplicitEuler { h: 1e-3 },
     ] {
-        assert!(matches!(integrate(&spec, m).outcome, Outcome::Rejected { .. }), "{m:?}");
+        assert!(
+            matches!(integrate(&spec, m).outcome, Outcome::Rejected { .. }),
+            "{m:?}"
+        );
     }
     spec.q0[0] = 0.0;
-    let o = integrate(&spec, Method::Ida { rtol: 0.0, atol: 0.0, analytic_jacobian: true }).outcome;
-    assert!(matches!(&o, Outcome::Rejected { kind, .. } if kind == "InvalidInput"), "{o}");
+    let o = integrate(
+        &spec,
+        Method::Ida {
+            rtol: 0.0,
+            atol: 0.0,
+            analytic_jacobian: true,
+        },
+    )
+    .outcome;
+    assert!(
+        matches!(&o, Outcome::Rejected { kind, .. } if kind == "InvalidInput"),
+        "{o}"
+    );
     let o = integrate(&spec, Method::SymplecticEuler { h: -1.0 }).outcome;
     assert!(matches!(o, Outcome::Rejected { .. }));
-    spec.contact = Some(ContactScript::Stroke { s0: 0.0, s1: 0.1, duration: 0.0, force: Vector3::new(1e-6, 0.0, 0.0) });
-    let o = integrate(&spec, Method::Ida { rtol: 1e-6, atol: 1e-6, analytic_jacobian: true }).outcome;
-    assert!(matches!(&o, Outcome::Rejected { kind, .. } if kind == "InvalidInput"), "{o}");
-    spec.contact = Some(ContactScript::Step { t_on: 0.001, s: f64::NAN, force: Vector3::zeros() });
+    spec.contact = Some(ContactScript::Stroke {
+        s0: 0.0,
+        s1: 0.1,
+        duration: 0.0,
+        force: Vector3::new(1e-6, 0.0, 0.0),
+    });
+    let o = integrate(
+        &spec,
+        Method::Ida {
+            rtol: 1e-6,
+            atol: 1e-6,
+            analytic_jacobian: true,
+        },
+    )
+    .outcome;
+    assert!(
+        matches!(&o, Outcome::Rejected { kind, .. } if kind == "InvalidInput"),
+        "{o}"
+    );
+    spec.contact = Some(ContactScript::Step {
+        t_on: 0.001,
+        s: f64::NAN,
+        force: Vector3::zeros(),
+    });
     let o = integrate(&spec, Method::LinearlyImplicitEuler { h: 1e-3 }).outcome;
-    assert!(matches!(&o, Outcome::Rejected { kind, .. } if kind == "InvalidInput"), "{o}");
+    assert!(
+        matches!(&o, Outcome::Rejected { kind, .. } if kind == "InvalidInput"),
+        "{o}"
+    );
     spec.contact = None;
     spec.model.ei = -1.0;
-    let o = integrate(&spec, Method::Ida { rtol: 1e-6, atol: 1e-6, analytic_jacobian: true }).outcome;
-    assert!(matches!(&o, Outcome::Rejected { kind, .. } if kind == "Model"), "{o}");
+    let o = integrate(
+        &spec,
+        Method::Ida {
+            rtol: 1e-6,
+            atol: 1e-6,
+            analytic_jacobian: true,
+        },
+    )
+    .outcome;
+    assert!(
+        matches!(&o, Outcome::Rejected { kind, .. } if kind == "Model"),
+        "{o}"
+    );
 }

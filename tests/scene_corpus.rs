@@ -12,7 +12,11 @@ use std::time::{Duration, Instant};
 const REFUSED: &[(&str, &str, Option<usize>)] = &[
     // The four cases of issue 9.
     ("issue_duration_1e308", "simulation.duration", Some(3)),
-    ("issue_output_interval_1e-300", "simulation.output_interval", Some(4)),
+    (
+        "issue_output_interval_1e-300",
+        "simulation.output_interval",
+        Some(4),
+    ),
     ("issue_gravity_1e12", "environment.gravity", Some(7)),
     ("issue_rtol_1e10", "simulation.rtol", Some(5)),
     // [simulation]
@@ -22,9 +26,21 @@ const REFUSED: &[(&str, &str, Option<usize>)] = &[
     ("duration_negative", "simulation.duration", Some(3)),
     ("duration_zero", "simulation.duration", Some(3)),
     ("duration_string", "duration", Some(3)),
-    ("output_interval_zero", "simulation.output_interval", Some(4)),
-    ("output_interval_negative", "simulation.output_interval", Some(4)),
-    ("output_interval_longer_than_duration", "simulation.output_interval", Some(4)),
+    (
+        "output_interval_zero",
+        "simulation.output_interval",
+        Some(4),
+    ),
+    (
+        "output_interval_negative",
+        "simulation.output_interval",
+        Some(4),
+    ),
+    (
+        "output_interval_longer_than_duration",
+        "simulation.output_interval",
+        Some(4),
+    ),
     ("rtol_zero", "simulation.rtol", Some(5)),
     ("rtol_negative", "simulation.rtol", Some(5)),
     ("rtol_nan", "simulation.rtol", Some(5)),
@@ -64,8 +80,16 @@ const REFUSED: &[(&str, &str, Option<usize>)] = &[
     ("rho_a_huge", "strand[0].rho_a", Some(10)),
     ("ei_tiny", "strand[0].ei", Some(10)),
     ("gj_inf", "strand[0].gj", Some(10)),
-    ("internal_friction_huge", "strand[0].internal_friction", Some(10)),
-    ("internal_friction_negative", "strand[0].internal_friction", Some(10)),
+    (
+        "internal_friction_huge",
+        "strand[0].internal_friction",
+        Some(10),
+    ),
+    (
+        "internal_friction_negative",
+        "strand[0].internal_friction",
+        Some(10),
+    ),
     ("quadrature_zero", "strand[0].quadrature", Some(10)),
     ("quadrature_huge", "strand[0].quadrature", Some(10)),
     ("direction_zero", "strand[0].direction", Some(10)),
@@ -108,13 +132,16 @@ const RUNS: &[&str] = &[
 const RUN_LIMIT: Duration = Duration::from_secs(120);
 
 fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/absurd").join(format!("{name}.toml"))
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/absurd")
+        .join(format!("{name}.toml"))
 }
 
 /// Whether `text` says `line {n}` (and not `line {n}0`).
 fn names_line(text: &str, n: usize) -> bool {
     let needle = format!("line {n}");
-    text.match_indices(&needle).any(|(i, _)| !text[i + needle.len()..].starts_with(|c: char| c.is_ascii_digit()))
+    text.match_indices(&needle)
+        .any(|(i, _)| !text[i + needle.len()..].starts_with(|c: char| c.is_ascii_digit()))
 }
 
 /// Runs `hairhandle simulate` with `args`, killing it after `limit`; `None` if it had to be
@@ -145,10 +172,22 @@ fn every_fixture_is_in_a_table() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/absurd");
     let mut on_disk: Vec<String> = std::fs::read_dir(&dir)
         .expect("fixture folder")
-        .map(|e| e.expect("entry").path().file_stem().expect("name").to_string_lossy().into_owned())
+        .map(|e| {
+            e.expect("entry")
+                .path()
+                .file_stem()
+                .expect("name")
+                .to_string_lossy()
+                .into_owned()
+        })
         .collect();
     on_disk.sort();
-    let mut listed: Vec<String> = REFUSED.iter().map(|c| c.0).chain(RUNS.iter().copied()).map(String::from).collect();
+    let mut listed: Vec<String> = REFUSED
+        .iter()
+        .map(|c| c.0)
+        .chain(RUNS.iter().copied())
+        .map(String::from)
+        .collect();
     listed.sort();
     assert_eq!(on_disk, listed);
     assert!(REFUSED.len() >= 20);
@@ -171,7 +210,9 @@ fn absurd_scenes_are_refused_naming_field_and_line() {
             Ok(Err(e)) => e.to_string(),
         };
         if !message.contains(field) {
-            failures.push(format!("{name}: message does not name `{field}`: {message}"));
+            failures.push(format!(
+                "{name}: message does not name `{field}`: {message}"
+            ));
         }
         if let Some(n) = line {
             if !names_line(&message, n) {
@@ -179,18 +220,36 @@ fn absurd_scenes_are_refused_naming_field_and_line() {
             }
         }
         // The binary refuses it too, with the same message and status 1 (a panic is 101).
-        let out = simulate(&[path.as_os_str(), "--out".as_ref(), std::env::temp_dir().join("hairhandle-corpus-unused").as_os_str()], RUN_LIMIT);
+        let out = simulate(
+            &[
+                path.as_os_str(),
+                "--out".as_ref(),
+                std::env::temp_dir()
+                    .join("hairhandle-corpus-unused")
+                    .as_os_str(),
+            ],
+            RUN_LIMIT,
+        );
         match out {
             None => failures.push(format!("{name}: the binary did not stop")),
             Some(out) => {
                 let stderr = String::from_utf8_lossy(&out.stderr);
                 if out.status.code() != Some(1) || !stderr.contains(field) {
-                    failures.push(format!("{name}: binary exited with {:?}: {stderr}", out.status));
+                    failures.push(format!(
+                        "{name}: binary exited with {:?}: {stderr}",
+                        out.status
+                    ));
                 }
             }
         }
     }
-    assert!(failures.is_empty(), "{} of {} cases failed:\n{}", failures.len(), REFUSED.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases failed:\n{}",
+        failures.len(),
+        REFUSED.len(),
+        failures.join("\n")
+    );
 }
 
 #[test]
@@ -204,17 +263,31 @@ fn extreme_scenes_within_the_limits_run_to_an_end() {
             continue;
         }
         let out_dir = tmp.path().join(name);
-        let args = [path.as_os_str(), "--out".as_ref(), out_dir.as_os_str(), "--solver".as_ref(), "handwritten".as_ref()];
+        let args = [
+            path.as_os_str(),
+            "--out".as_ref(),
+            out_dir.as_os_str(),
+            "--solver".as_ref(),
+            "handwritten".as_ref(),
+        ];
         let Some(out) = simulate(&args, RUN_LIMIT) else {
             failures.push(format!("{name}: still running after {RUN_LIMIT:?}"));
             continue;
         };
         if !out.status.success() {
-            failures.push(format!("{name}: exit {:?}: {}", out.status, String::from_utf8_lossy(&out.stderr)));
+            failures.push(format!(
+                "{name}: exit {:?}: {}",
+                out.status,
+                String::from_utf8_lossy(&out.stderr)
+            ));
             continue;
         }
         let energy = std::fs::read_to_string(out_dir.join("energy.csv")).expect("energy.csv");
-        let bad = energy.lines().skip(1).flat_map(|l| l.split(',')).find(|x| !x.parse::<f64>().is_ok_and(f64::is_finite));
+        let bad = energy
+            .lines()
+            .skip(1)
+            .flat_map(|l| l.split(','))
+            .find(|x| !x.parse::<f64>().is_ok_and(f64::is_finite));
         if let Some(x) = bad {
             failures.push(format!("{name}: energy.csv holds {x:?}"));
         }
@@ -232,14 +305,25 @@ fn oversized_and_endless_inputs_are_refused_unread() {
         text.push_str("# padding padding padding padding padding padding padding padding\n");
     }
     std::fs::write(&big, &text).expect("write");
-    assert!(matches!(Scene::load(&big), Err(SceneError::TooLarge { .. })));
+    assert!(matches!(
+        Scene::load(&big),
+        Err(SceneError::TooLarge { .. })
+    ));
     // An endless stream: `load` must stop reading.
     #[cfg(unix)]
-    assert!(matches!(Scene::load(Path::new("/dev/zero")), Err(SceneError::TooLarge { .. })));
+    assert!(matches!(
+        Scene::load(Path::new("/dev/zero")),
+        Err(SceneError::TooLarge { .. })
+    ));
     // An enormous `lengths` array within the size limit.
     let lengths = vec!["0.000002"; 50_000].join(", ");
     let text = format!("[simulation]\nduration = 1.0\noutput_interval = 0.1\n\n[[strand]]\nhair = \"H1\"\nlength = 0.1\nsegments = 4\nlengths = [{lengths}]\n");
     assert!((text.len() as u64) < MAX_SCENE_BYTES);
-    let e = Scene::parse(&text, "lengths.toml").expect_err("accepted").to_string();
-    assert!(e.contains("strand[0].lengths") && e.contains("50000 entries") && names_line(&e, 9), "{e}");
+    let e = Scene::parse(&text, "lengths.toml")
+        .expect_err("accepted")
+        .to_string();
+    assert!(
+        e.contains("strand[0].lengths") && e.contains("50000 entries") && names_line(&e, 9),
+        "{e}"
+    );
 }

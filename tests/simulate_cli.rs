@@ -64,13 +64,24 @@ fn rows(path: &Path, header: &str, indices: usize) -> Vec<Vec<f64>> {
     lines
         .map(|l| {
             let fields: Vec<&str> = l.split(',').collect();
-            assert_eq!(fields.len(), header.split(',').count(), "{}: {l:?}", path.display());
+            assert_eq!(
+                fields.len(),
+                header.split(',').count(),
+                "{}: {l:?}",
+                path.display()
+            );
             for f in &fields[1..=indices] {
-                f.parse::<usize>().unwrap_or_else(|_| panic!("{}: index {f:?} in {l:?}", path.display()));
+                f.parse::<usize>()
+                    .unwrap_or_else(|_| panic!("{}: index {f:?} in {l:?}", path.display()));
             }
             fields
                 .iter()
-                .map(|f| f.parse::<f64>().ok().filter(|x| x.is_finite()).unwrap_or_else(|| panic!("{}: {f:?} in {l:?}", path.display())))
+                .map(|f| {
+                    f.parse::<f64>()
+                        .ok()
+                        .filter(|x| x.is_finite())
+                        .unwrap_or_else(|| panic!("{}: {f:?} in {l:?}", path.display()))
+                })
                 .collect()
         })
         .collect()
@@ -100,7 +111,10 @@ fn ctrl_c_stops_with_status_130_and_complete_frames() {
         if lines > 1 + 3 * 20 && begun.elapsed() > Duration::from_secs(6) {
             break;
         }
-        assert!(begun.elapsed() < Duration::from_secs(120), "no output after 2 minutes");
+        assert!(
+            begun.elapsed() < Duration::from_secs(120),
+            "no output after 2 minutes"
+        );
         std::thread::sleep(Duration::from_millis(50));
     }
     let pid = libc::pid_t::try_from(child.id()).expect("pid fits");
@@ -109,27 +123,62 @@ fn ctrl_c_stops_with_status_130_and_complete_frames() {
     let result = finish(child, Duration::from_secs(30));
     let stderr = String::from_utf8_lossy(&result.stderr);
     assert_eq!(result.status.code(), Some(EXIT_INTERRUPTED), "{stderr}");
-    assert!(stderr.contains("progress: ") && stderr.contains("frames, t = ") && stderr.contains("simulated s per wall s"), "{stderr}");
-    assert!(stderr.contains("interrupted: ") && stderr.contains("frames written, up to t = "), "{stderr}");
+    assert!(
+        stderr.contains("progress: ")
+            && stderr.contains("frames, t = ")
+            && stderr.contains("simulated s per wall s"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("interrupted: ") && stderr.contains("frames written, up to t = "),
+        "{stderr}"
+    );
 
     // Every line parses, and every frame holds all 20 strands (41 points each).
-    let centre = rows(&out.join("centrelines.csv"), "t_s,strand,point,x_m,y_m,z_m", 2);
-    let energies = rows(&energy, "t_s,strand,kinetic_J,elastic_J,gravity_J,total_J", 1);
+    let centre = rows(
+        &out.join("centrelines.csv"),
+        "t_s,strand,point,x_m,y_m,z_m",
+        2,
+    );
+    let energies = rows(
+        &energy,
+        "t_s,strand,kinetic_J,elastic_J,gravity_J,total_J",
+        1,
+    );
     let centre_frames = per_frame(&centre);
     let energy_frames = per_frame(&energies);
-    assert!(centre_frames.values().all(|&n| n == 20 * 41), "{centre_frames:?}");
-    assert!(energy_frames.values().all(|&n| n == 20), "{energy_frames:?}");
-    assert_eq!(centre_frames.keys().collect::<Vec<_>>(), energy_frames.keys().collect::<Vec<_>>());
+    assert!(
+        centre_frames.values().all(|&n| n == 20 * 41),
+        "{centre_frames:?}"
+    );
+    assert!(
+        energy_frames.values().all(|&n| n == 20),
+        "{energy_frames:?}"
+    );
+    assert_eq!(
+        centre_frames.keys().collect::<Vec<_>>(),
+        energy_frames.keys().collect::<Vec<_>>()
+    );
     assert!(energy_frames.len() > 3);
 
     // The summary says where it stopped, consistently with the files.
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary")).expect("json");
-    assert!(summary["outcome"].as_str().is_some_and(|o| o.contains("interrupted by Ctrl-C")), "{summary}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary"))
+            .expect("json");
+    assert!(
+        summary["outcome"]
+            .as_str()
+            .is_some_and(|o| o.contains("interrupted by Ctrl-C")),
+        "{summary}"
+    );
     assert_eq!(summary["frames"].as_u64(), Some(energy_frames.len() as u64));
     let last = f64::from_bits(*energy_frames.keys().next_back().expect("a frame"));
     // serde_json parses floats to within an ulp or so (no `float_roundtrip` feature).
     let t_end = summary["t_end"].as_f64().expect("t_end");
-    assert!((t_end - last).abs() <= 4.0 * f64::EPSILON * last, "t_end {t_end}, last frame {last}");
+    assert!(
+        (t_end - last).abs() <= 4.0 * f64::EPSILON * last,
+        "t_end {t_end}, last frame {last}"
+    );
     assert!(last < 3600.0);
 }
 
@@ -138,18 +187,43 @@ fn a_spent_step_budget_stops_the_run_naming_the_time() {
     let tmp = tempfile::tempdir().expect("temp dir");
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/hanging.toml");
     let out = tmp.path().join("out");
-    let result = finish(start(&scene, &out, &["--step-budget", "10"]), Duration::from_secs(60));
+    let result = finish(
+        start(&scene, &out, &["--step-budget", "10"]),
+        Duration::from_secs(60),
+    );
     let stderr = String::from_utf8_lossy(&result.stderr);
     assert_eq!(result.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("step budget of 10 IDA steps per output interval spent at t = "), "{stderr}");
-    assert!(stderr.contains("before the frame at t = 0.01 s") && stderr.contains("--step-budget"), "{stderr}");
+    assert!(
+        stderr.contains("step budget of 10 IDA steps per output interval spent at t = "),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("before the frame at t = 0.01 s") && stderr.contains("--step-budget"),
+        "{stderr}"
+    );
     // The frame at t = 0 is complete, nothing after it.
-    let energies = rows(&out.join("energy.csv"), "t_s,strand,kinetic_J,elastic_J,gravity_J,total_J", 1);
+    let energies = rows(
+        &out.join("energy.csv"),
+        "t_s,strand,kinetic_J,elastic_J,gravity_J,total_J",
+        1,
+    );
     assert_eq!(energies.len(), 1);
-    assert_eq!(rows(&out.join("centrelines.csv"), "t_s,strand,point,x_m,y_m,z_m", 2).len(), 41);
+    assert_eq!(
+        rows(
+            &out.join("centrelines.csv"),
+            "t_s,strand,point,x_m,y_m,z_m",
+            2
+        )
+        .len(),
+        41
+    );
     let summary = std::fs::read_to_string(out.join("summary.json")).expect("summary");
     assert!(summary.contains("step budget of 10"), "{summary}");
     // With the default budget the same scene completes.
     let result = finish(start(&scene, &out, &[]), Duration::from_secs(60));
-    assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
 }

@@ -14,17 +14,33 @@ fn run(name: &str) -> CaseResult {
 
 fn assert_passes(name: &str, label: &str) -> CaseResult {
     let r = run(name);
-    assert!(r.passed, "{name}: expected {}, got {} ({})", r.expected, r.outcome, r.notes.join("; "));
+    assert!(
+        r.passed,
+        "{name}: expected {}, got {} ({})",
+        r.expected,
+        r.outcome,
+        r.notes.join("; ")
+    );
     assert_eq!(r.outcome_label, label, "{name}: {}", r.outcome);
     r
 }
 
 #[test]
 fn stiff_cases_finish_with_bounded_energy() {
-    for name in ["stiff_ei_x1e3", "stiff_ei_x1e6", "stiff_rhoa_x1e-3", "stiff_damping_x1e5", "stiff_n50"] {
+    for name in [
+        "stiff_ei_x1e3",
+        "stiff_ei_x1e6",
+        "stiff_rhoa_x1e-3",
+        "stiff_damping_x1e5",
+        "stiff_n50",
+    ] {
         let r = assert_passes(name, "finished");
         // Passive strands: energy never rises by more than PASSIVE_SLACK of the scale.
-        assert!(r.max_energy_gain <= 1e-4 * r.energy_scale, "{name}: gain {:e}", r.max_energy_gain);
+        assert!(
+            r.max_energy_gain <= 1e-4 * r.energy_scale,
+            "{name}: gain {:e}",
+            r.max_energy_gain
+        );
         assert!(r.counters.steps > 0);
     }
 }
@@ -34,9 +50,17 @@ fn singular_mass_matrix_cases() {
     // Index 1 (internal friction on): finishes, and the twist follows the exact relaxation
     // (the case's own check, within 1e-4 of the rest twist).
     // Also from twist rate 0: the start settles the algebraic rates first.
-    for name in ["singular_straight_damped", "near_singular_bend_1e-10", "singular_inconsistent_rate"] {
+    for name in [
+        "singular_straight_damped",
+        "near_singular_bend_1e-10",
+        "singular_inconsistent_rate",
+    ] {
         let r = assert_passes(name, "finished");
-        assert!(r.notes.iter().any(|n| n.contains("exact relaxation")), "{name}: {:?}", r.notes);
+        assert!(
+            r.notes.iter().any(|n| n.contains("exact relaxation")),
+            "{name}: {:?}",
+            r.notes
+        );
     }
     assert_passes("singular_straight_rot_inertia", "finished");
     // Index 2 with the constraint satisfied: nothing moves, nothing fails.
@@ -93,7 +117,11 @@ fn bad_requests_are_typed_errors() {
     let r = assert_passes("request_nan_parameter", "typed-error");
     assert_eq!(r.kind.as_deref(), Some("Model"));
     let r = assert_passes("request_nan_contact_force", "typed-error");
-    assert!(r.kind.as_deref().is_some_and(|k| k.starts_with("IDA_")), "{:?}", r.kind);
+    assert!(
+        r.kind.as_deref().is_some_and(|k| k.starts_with("IDA_")),
+        "{:?}",
+        r.kind
+    );
 }
 
 /// An end time before the start is refused (backwards, the damped strand is unstable).

@@ -48,10 +48,20 @@ fn small_deflection_converges_to_euler_bernoulli() {
         e_def.push((z / deflection - 1.0).abs());
         e_ang.push((theta / angle - 1.0).abs());
     }
-    println!("tip deflection relative errors {e_def:?}, orders {:?}", orders(&e_def));
-    println!("tip angle relative errors {e_ang:?}, orders {:?}", orders(&e_ang));
+    println!(
+        "tip deflection relative errors {e_def:?}, orders {:?}",
+        orders(&e_def)
+    );
+    println!(
+        "tip angle relative errors {e_ang:?}, orders {:?}",
+        orders(&e_ang)
+    );
     // Measured: the relative deflection error is 1/(3 N^2) (2.1e-2 at N = 4, 3.3e-4 at 32).
-    assert!(orders(&e_def).iter().all(|&p| p > 1.8), "deflection order {:?}", orders(&e_def));
+    assert!(
+        orders(&e_def).iter().all(|&p| p > 1.8),
+        "deflection order {:?}",
+        orders(&e_def)
+    );
     assert!(e_def[3] < 4e-4, "N=32 deflection error {}", e_def[3]);
     // Each segment's equilibrium curvature is the mean of w (L - s)^2 / (2 EI) over it, so
     // the tip angle, the integral of the curvature, is exact for every N (to rounding).
@@ -69,8 +79,14 @@ fn large_deflection_converges_to_the_heavy_elastica() {
                 ((x - xr).powi(2) + (z - zr).powi(2)).sqrt()
             })
             .collect();
-        println!("alpha {alpha}: tip error / L {errors:?}, orders {:?}", orders(&errors));
-        assert!(orders(&errors).iter().all(|&p| p > 1.8), "alpha {alpha}: {errors:?}");
+        println!(
+            "alpha {alpha}: tip error / L {errors:?}, orders {:?}",
+            orders(&errors)
+        );
+        assert!(
+            orders(&errors).iter().all(|&p| p > 1.8),
+            "alpha {alpha}: {errors:?}"
+        );
         // Measured: 4e-5 (alpha 1), 1.8e-4 (10), 5.7e-4 (100) at N = 32.
         assert!(errors[2] < 1e-3, "alpha {alpha}: {errors:?}");
     }

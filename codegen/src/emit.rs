@@ -16,7 +16,11 @@ pub const HORNER_ITERATIONS: usize = 10;
 /// Optimises one kernel and prints it as a Rust function.
 pub fn kernel(def: KernelDef, derive_secs: f64) -> Result<(String, KernelStats), String> {
     let t0 = Instant::now();
-    let params: Vec<Atom> = def.groups.iter().flat_map(|g| g.vars.iter().map(|v| v.ex.clone())).collect();
+    let params: Vec<Atom> = def
+        .groups
+        .iter()
+        .flat_map(|g| g.vars.iter().map(|v| v.ex.clone()))
+        .collect();
     let evaluator = Atom::evaluator_multiple(&def.outputs, &params)
         .cores(1)
         .horner_iterations(HORNER_ITERATIONS)
@@ -105,7 +109,12 @@ pub fn kernel(def: KernelDef, derive_secs: f64) -> Result<(String, KernelStats),
                 }
             }
             Instruction::Assign(o, v) => format!("{} = {};", target(o)?, slot(v)?),
-            other => return Err(format!("kernel {}: unsupported instruction {other}", def.name)),
+            other => {
+                return Err(format!(
+                    "kernel {}: unsupported instruction {other}",
+                    def.name
+                ))
+            }
         };
         body += "    ";
         body += &line;
@@ -131,8 +140,14 @@ pub fn kernel(def: KernelDef, derive_secs: f64) -> Result<(String, KernelStats),
     writeln!(code, "    let mut t = [0.0f64; {}];", temps).unwrap();
     code += &body;
     code += "}\n\n";
-    let stats =
-        KernelStats { name: def.name.to_string(), inputs, outputs, ops, derive_secs, optimise_secs };
+    let stats = KernelStats {
+        name: def.name.to_string(),
+        inputs,
+        outputs,
+        ops,
+        derive_secs,
+        optimise_secs,
+    };
     Ok((code, stats))
 }
 
@@ -148,7 +163,12 @@ fn literal(x: f64) -> String {
 
 /// The kernel module of `key`: header, kernels, and the `SET` constant that hands them and
 /// their layout to the generic recursion (`src/solver/recursion.rs`).
-pub fn kernel_module(key: &KernelKey, feat: &Features, kernels: &str, stats: &[KernelStats]) -> String {
+pub fn kernel_module(
+    key: &KernelKey,
+    feat: &Features,
+    kernels: &str,
+    stats: &[KernelStats],
+) -> String {
     let name = key.name();
     let mut h = String::new();
     writeln!(
@@ -180,20 +200,60 @@ fn set_constant(key: &KernelKey, feat: &Features, stats: &[KernelStats]) -> Stri
     .unwrap();
     writeln!(s, "    state: {},", feat.state_width()).unwrap();
     writeln!(s, "    node: {},", feat.node_width()).unwrap();
-    let ops: Vec<String> = stats.iter().map(|k| format!("(\"{}\", {})", k.name, k.ops.total())).collect();
+    let ops: Vec<String> = stats
+        .iter()
+        .map(|k| format!("(\"{}\", {})", k.name, k.ops.total()))
+        .collect();
     writeln!(s, "    ops: &[{}],", ops.join(", ")).unwrap();
     let conv = |n: &str| format!("{n}.try_into().expect(\"kernel layout\")");
     writeln!(s, "    fwd: |p, o| fwd({}, {}),", conv("p"), conv("o")).unwrap();
-    writeln!(s, "    fwd_acc: |p, o| fwd_acc({}, {}),", conv("p"), conv("o")).unwrap();
-    writeln!(s, "    fwd_dk: |p, cj, o| fwd_dk({}, &[cj], {}),", conv("p"), conv("o")).unwrap();
-    writeln!(s, "    fwd_jvp: |p, dp, o| fwd_jvp({}, {}, {}),", conv("p"), conv("dp"), conv("o")).unwrap();
+    writeln!(
+        s,
+        "    fwd_acc: |p, o| fwd_acc({}, {}),",
+        conv("p"),
+        conv("o")
+    )
+    .unwrap();
+    writeln!(
+        s,
+        "    fwd_dk: |p, cj, o| fwd_dk({}, &[cj], {}),",
+        conv("p"),
+        conv("o")
+    )
+    .unwrap();
+    writeln!(
+        s,
+        "    fwd_jvp: |p, dp, o| fwd_jvp({}, {}, {}),",
+        conv("p"),
+        conv("dp"),
+        conv("o")
+    )
+    .unwrap();
     writeln!(s, "    bwd: |b, o| bwd({}, {}),", conv("b"), conv("o")).unwrap();
-    writeln!(s, "    bwd_dk: |b, o| bwd_dk({}, {}),", conv("b"), conv("o")).unwrap();
+    writeln!(
+        s,
+        "    bwd_dk: |b, o| bwd_dk({}, {}),",
+        conv("b"),
+        conv("o")
+    )
+    .unwrap();
     writeln!(s, "    place: |x, o| place({}, {}),", conv("x"), conv("o")).unwrap();
     if feat.contact {
         s += "    contact: Some(crate::solver::ContactKernels {\n";
-        writeln!(s, "        eval: |c, o| contact({}, {}),", conv("c"), conv("o")).unwrap();
-        writeln!(s, "        dk: |c, o| contact_dk({}, {}),", conv("c"), conv("o")).unwrap();
+        writeln!(
+            s,
+            "        eval: |c, o| contact({}, {}),",
+            conv("c"),
+            conv("o")
+        )
+        .unwrap();
+        writeln!(
+            s,
+            "        dk: |c, o| contact_dk({}, {}),",
+            conv("c"),
+            conv("o")
+        )
+        .unwrap();
         s += "    }),\n";
     } else {
         s += "    contact: None,\n";

@@ -36,8 +36,11 @@ struct Args {
 }
 
 fn run() -> Result<ExitCode, String> {
-    let Some(args) = parse()? else { return Ok(ExitCode::SUCCESS) };
-    std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
+    let Some(args) = parse()? else {
+        return Ok(ExitCode::SUCCESS);
+    };
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
     let mut differs = false;
     if let [key] = args.keys[..] {
         differs = derive(&key, &args)?;
@@ -59,7 +62,11 @@ fn run() -> Result<ExitCode, String> {
             differs = true;
         }
     }
-    Ok(if args.check && differs { ExitCode::FAILURE } else { ExitCode::SUCCESS })
+    Ok(if args.check && differs {
+        ExitCode::FAILURE
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 /// Derives `key` in this process; returns whether its file differs from the derivation.
@@ -77,13 +84,20 @@ fn derive(key: &KernelKey, args: &Args) -> Result<bool, String> {
         g.source.len(),
         ops,
         g.stats.len(),
-        if same { "unchanged" } else if args.check { "DIFFERS" } else { "written" }
+        if same {
+            "unchanged"
+        } else if args.check {
+            "DIFFERS"
+        } else {
+            "written"
+        }
     );
     if let Some(file) = &args.stats {
         append_stats(file, key, secs, &g)?;
     }
     if !same && !args.check {
-        std::fs::write(&path, &g.source).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        std::fs::write(&path, &g.source)
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     }
     Ok(!same)
 }
@@ -95,7 +109,11 @@ const CHILD_DIFFERS: u8 = 10;
 fn derive_in_child(key: &KernelKey, args: &Args) -> Result<bool, String> {
     let exe = std::env::current_exe().map_err(|e| format!("cannot find this program: {e}"))?;
     let mut cmd = std::process::Command::new(exe);
-    cmd.arg("--child").arg("--quadrature").arg(key.quadrature.to_string()).arg("--terms").arg(terms_arg(key));
+    cmd.arg("--child")
+        .arg("--quadrature")
+        .arg(key.quadrature.to_string())
+        .arg("--terms")
+        .arg(terms_arg(key));
     cmd.arg("--out").arg(&args.out);
     if args.check {
         cmd.arg("--check");
@@ -103,7 +121,9 @@ fn derive_in_child(key: &KernelKey, args: &Args) -> Result<bool, String> {
     if let Some(file) = &args.stats {
         cmd.arg("--stats").arg(file);
     }
-    let status = cmd.status().map_err(|e| format!("cannot run the generator for {key}: {e}"))?;
+    let status = cmd
+        .status()
+        .map_err(|e| format!("cannot run the generator for {key}: {e}"))?;
     match status.code() {
         Some(0) => Ok(false),
         Some(c) if c == i32::from(CHILD_DIFFERS) => Ok(true),
@@ -113,11 +133,15 @@ fn derive_in_child(key: &KernelKey, args: &Args) -> Result<bool, String> {
 
 /// The `--terms` value that selects `key`.
 fn terms_arg(key: &KernelKey) -> String {
-    let t: Vec<&str> = [(key.drag, "drag"), (key.rot_inertia, "rotinertia"), (key.contact, "contact")]
-        .iter()
-        .filter(|(on, _)| *on)
-        .map(|(_, n)| *n)
-        .collect();
+    let t: Vec<&str> = [
+        (key.drag, "drag"),
+        (key.rot_inertia, "rotinertia"),
+        (key.contact, "contact"),
+    ]
+    .iter()
+    .filter(|(on, _)| *on)
+    .map(|(_, n)| *n)
+    .collect();
     if t.is_empty() {
         "none".into()
     } else {
@@ -170,15 +194,32 @@ fn parse() -> Result<Option<Args>, String> {
     keys.sort();
     keys.dedup();
     if keys.is_empty() {
-        return Err("nothing to do: give --terms LIST (with --quadrature G) or --all (see --help)".into());
+        return Err(
+            "nothing to do: give --terms LIST (with --quadrature G) or --all (see --help)".into(),
+        );
     }
-    Ok(Some(Args { keys, check, child, out, stats }))
+    Ok(Some(Args {
+        keys,
+        check,
+        child,
+        out,
+        stats,
+    }))
 }
 
 /// The kernel key for `--quadrature G --terms LIST`.
 fn key_of(quadrature: usize, terms: &str) -> Result<KernelKey, String> {
-    let mut key = KernelKey { quadrature, drag: false, rot_inertia: false, contact: false };
-    for t in terms.split([',', '+']).map(str::trim).filter(|t| !t.is_empty()) {
+    let mut key = KernelKey {
+        quadrature,
+        drag: false,
+        rot_inertia: false,
+        contact: false,
+    };
+    for t in terms
+        .split([',', '+'])
+        .map(str::trim)
+        .filter(|t| !t.is_empty())
+    {
         match t {
             "drag" => key.drag = true,
             "rotinertia" => key.rot_inertia = true,
@@ -186,9 +227,15 @@ fn key_of(quadrature: usize, terms: &str) -> Result<KernelKey, String> {
             "full" => (key.drag, key.rot_inertia, key.contact) = (true, true, true),
             "none" => {}
             "gravity" | "rest" | "damping" => {
-                return Err(format!("--terms: `{t}` is a run-time term of the recursion, not generated"))
+                return Err(format!(
+                    "--terms: `{t}` is a run-time term of the recursion, not generated"
+                ))
             }
-            _ => return Err(format!("--terms: unknown term `{t}` (drag, rotinertia, contact, full, none)")),
+            _ => {
+                return Err(format!(
+                    "--terms: unknown term `{t}` (drag, rotinertia, contact, full, none)"
+                ))
+            }
         }
     }
     // Validates the quadrature range.
@@ -197,20 +244,30 @@ fn key_of(quadrature: usize, terms: &str) -> Result<KernelKey, String> {
 
 /// Kernel sets whose files are already in `dir` (so that a user's extra set is kept fresh).
 fn present(dir: &Path) -> Result<Vec<KernelKey>, String> {
-    Ok(rust_files(dir)?.iter().filter_map(|f| KernelKey::parse(f.trim_end_matches(".rs")).ok()).collect())
+    Ok(rust_files(dir)?
+        .iter()
+        .filter_map(|f| KernelKey::parse(f.trim_end_matches(".rs")).ok())
+        .collect())
 }
 
 /// `.rs` files in `dir` that none of `keys` writes.
 fn strays(dir: &Path, keys: &[KernelKey]) -> Result<Vec<String>, String> {
     let made: Vec<String> = keys.iter().map(KernelKey::file_name).collect();
-    Ok(rust_files(dir)?.into_iter().filter(|f| !made.contains(f)).collect())
+    Ok(rust_files(dir)?
+        .into_iter()
+        .filter(|f| !made.contains(f))
+        .collect())
 }
 
 fn rust_files(dir: &Path) -> Result<Vec<String>, String> {
     let rd = std::fs::read_dir(dir).map_err(|e| format!("cannot read {}: {e}", dir.display()))?;
     let mut files = Vec::new();
     for entry in rd {
-        let name = entry.map_err(|e| e.to_string())?.file_name().to_string_lossy().into_owned();
+        let name = entry
+            .map_err(|e| e.to_string())?
+            .file_name()
+            .to_string_lossy()
+            .into_owned();
         if name.ends_with(".rs") {
             files.push(name);
         }
@@ -219,15 +276,36 @@ fn rust_files(dir: &Path) -> Result<Vec<String>, String> {
     Ok(files)
 }
 
-fn append_stats(file: &Path, key: &KernelKey, secs: f64, g: &hairhandle_codegen::Generated) -> Result<(), String> {
+fn append_stats(
+    file: &Path,
+    key: &KernelKey,
+    secs: f64,
+    g: &hairhandle_codegen::Generated,
+) -> Result<(), String> {
     use std::io::Write;
-    let mut f = std::fs::OpenOptions::new().create(true).append(true).open(file).map_err(|e| e.to_string())?;
+    let mut f = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(file)
+        .map_err(|e| e.to_string())?;
     let ops: usize = g.stats.iter().map(|k| k.ops.total()).sum();
-    let per: Vec<String> = g.stats.iter().map(|k| format!("{}={}", k.name, k.ops.total())).collect();
-    writeln!(f, "{},{secs:.3},{},{ops},{}", key.name(), g.source.len(), per.join(" ")).map_err(|e| e.to_string())
+    let per: Vec<String> = g
+        .stats
+        .iter()
+        .map(|k| format!("{}={}", k.name, k.ops.total()))
+        .collect();
+    writeln!(
+        f,
+        "{},{secs:.3},{},{ops},{}",
+        key.name(),
+        g.source.len(),
+        per.join(" ")
+    )
+    .map_err(|e| e.to_string())
 }
 
-const HELP: &str = "hairhandle-codegen: derive Super-Helix kernel sets with Symbolica into generated/
+const HELP: &str =
+    "hairhandle-codegen: derive Super-Helix kernel sets with Symbolica into generated/
 
   --terms LIST         in-segment terms of one kernel set: none, full, or a comma list of
                        drag, rotinertia, contact

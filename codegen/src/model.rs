@@ -92,11 +92,18 @@ struct Point {
 
 impl Point {
     fn new(u: Ex, prefix: &str) -> Self {
-        Point { u, f: (0..NF).map(|m| var(&format!("{prefix}{m}"))).collect() }
+        Point {
+            u,
+            f: (0..NF).map(|m| var(&format!("{prefix}{m}"))).collect(),
+        }
     }
     fn abc(&self) -> (Ex, Ex, Ex) {
         let u = &self.u;
-        (u * &self.f[1].ex, u * u * &self.f[2].ex, u * u * u * &self.f[3].ex)
+        (
+            u * &self.f[1].ex,
+            u * u * &self.f[2].ex,
+            u * u * u * &self.f[3].ex,
+        )
     }
 }
 
@@ -218,15 +225,33 @@ fn relative(c: &Coords, pt: &Point, zero_vel: bool) -> Relative {
     let gens = generators(c, pt);
     if zero_vel {
         // k' = 0: only the terms linear in k'' survive.
-        let pdd = v3_dk(&p, c, 0, &pts).scale(&c.ddk[0].ex).add(&v3_dk(&p, c, 1, &pts).scale(&c.ddk[1].ex));
-        let al = gens[0].scale(&c.ddk[0].ex).add(&gens[1].scale(&c.ddk[1].ex));
-        return Relative { p, pd: V3::zero(), pdd, om: V3::zero(), al, gens };
+        let pdd = v3_dk(&p, c, 0, &pts)
+            .scale(&c.ddk[0].ex)
+            .add(&v3_dk(&p, c, 1, &pts).scale(&c.ddk[1].ex));
+        let al = gens[0]
+            .scale(&c.ddk[0].ex)
+            .add(&gens[1].scale(&c.ddk[1].ex));
+        return Relative {
+            p,
+            pd: V3::zero(),
+            pdd,
+            om: V3::zero(),
+            al,
+            gens,
+        };
     }
     let pd = v3_dt(&p, c, &pts);
     let pdd = v3_dt(&pd, c, &pts);
     let om = gens[0].scale(&c.dk[0].ex).add(&gens[1].scale(&c.dk[1].ex));
     let al = v3_dt(&om, c, &pts);
-    Relative { p, pd, pdd, om, al, gens }
+    Relative {
+        p,
+        pd,
+        pdd,
+        om,
+        al,
+        gens,
+    }
 }
 
 /// The start-frame state.
@@ -241,7 +266,10 @@ struct State {
 /// Acceleration (with `-g` folded in) of a point moving with `rel` in a frame with `st`.
 fn acceleration(st: &State, rel: &Relative) -> V3 {
     let wp = st.w.cross(&rel.p);
-    st.a.add(&st.b.cross(&rel.p)).add(&st.w.cross(&wp)).add(&st.w.cross(&rel.pd).scale(&int(2))).add(&rel.pdd)
+    st.a.add(&st.b.cross(&rel.p))
+        .add(&st.w.cross(&wp))
+        .add(&st.w.cross(&rel.pd).scale(&int(2)))
+        .add(&rel.pdd)
 }
 
 /// Variables of the forward input `p`, in the driver's layout.
@@ -256,7 +284,9 @@ struct FwdVars {
 
 fn fwd_vars(feat: &Features) -> FwdVars {
     let names = ["v", "w", "a", "b", "c"];
-    let state = (0..feat.state_width()).map(|i| var(&format!("hh_s{}{}", names[i / 3], i % 3))).collect();
+    let state = (0..feat.state_width())
+        .map(|i| var(&format!("hh_s{}{}", names[i / 3], i % 3)))
+        .collect();
     let l = var("hh_l");
     let mut nodes = Vec::new();
     let mut node_pts = Vec::new();
@@ -272,7 +302,14 @@ fn fwd_vars(feat: &Features) -> FwdVars {
         nodes.push(nd);
     }
     let end = Point::new(l.ex.clone(), "hh_fl");
-    FwdVars { coords: Coords::new(), state, l, nodes, node_pts, end }
+    FwdVars {
+        coords: Coords::new(),
+        state,
+        l,
+        nodes,
+        node_pts,
+        end,
+    }
 }
 
 fn fwd_group(fv: &FwdVars) -> Group {
@@ -295,11 +332,23 @@ fn fwd_outputs(fv: &FwdVars, feat: &Features, zero_vel: bool) -> Vec<Ex> {
     let c = &fv.coords;
     let s = &fv.state;
     let st = State {
-        v: if zero_vel { V3::zero() } else { V3::of(&s[0..3]) },
-        w: if zero_vel { V3::zero() } else { V3::of(&s[3..6]) },
+        v: if zero_vel {
+            V3::zero()
+        } else {
+            V3::of(&s[0..3])
+        },
+        w: if zero_vel {
+            V3::zero()
+        } else {
+            V3::of(&s[3..6])
+        },
         a: V3::of(&s[6..9]),
         b: V3::of(&s[9..12]),
-        c: if feat.contact && !zero_vel { Some(V3::of(&s[12..15])) } else { None },
+        c: if feat.contact && !zero_vel {
+            Some(V3::of(&s[12..15]))
+        } else {
+            None
+        },
     };
     let mut gen = [int(0), int(0)];
     let mut force = V3::zero();
@@ -394,8 +443,15 @@ pub fn fwd_dk(feat: &Features) -> KernelDef {
     }
     KernelDef {
         name: "fwd_dk",
-        doc: "Forward kernel differentiated along the segment's own coordinates (4 directions).".into(),
-        groups: vec![fwd_group(&fv), Group { name: "cj", vars: vec![cj] }],
+        doc: "Forward kernel differentiated along the segment's own coordinates (4 directions)."
+            .into(),
+        groups: vec![
+            fwd_group(&fv),
+            Group {
+                name: "cj",
+                vars: vec![cj],
+            },
+        ],
         outputs,
     }
 }
@@ -405,10 +461,19 @@ pub fn fwd_jvp(feat: &Features) -> KernelDef {
     let fv = fwd_vars(feat);
     let base = fwd_outputs(&fv, feat, false);
     let sw = feat.state_width();
-    let t: Vec<Var> = (0..4 * sw).map(|i| var(&format!("hh_t{}_{}", i / sw, i % sw))).collect();
+    let t: Vec<Var> = (0..4 * sw)
+        .map(|i| var(&format!("hh_t{}_{}", i / sw, i % sw)))
+        .collect();
     let mut outputs = Vec::new();
-    let grads: Vec<Vec<Ex>> =
-        base.iter().map(|e| fv.state.iter().map(|s| directional(e, &[(s.sym, int(1))])).collect()).collect();
+    let grads: Vec<Vec<Ex>> = base
+        .iter()
+        .map(|e| {
+            fv.state
+                .iter()
+                .map(|s| directional(e, &[(s.sym, int(1))]))
+                .collect()
+        })
+        .collect();
     for d in 0..4 {
         for g in &grads {
             let mut acc = int(0);
@@ -422,8 +487,15 @@ pub fn fwd_jvp(feat: &Features) -> KernelDef {
     }
     KernelDef {
         name: "fwd_jvp",
-        doc: "Forward kernel's tangent along 4 directions of the start state (coordinates fixed).".into(),
-        groups: vec![fwd_group(&fv), Group { name: "dp", vars: t }],
+        doc: "Forward kernel's tangent along 4 directions of the start state (coordinates fixed)."
+            .into(),
+        groups: vec![
+            fwd_group(&fv),
+            Group {
+                name: "dp",
+                vars: t,
+            },
+        ],
         outputs,
     }
 }
@@ -509,7 +581,8 @@ pub fn bwd_dk() -> KernelDef {
     }
     KernelDef {
         name: "bwd_dk",
-        doc: "Backward kernel differentiated along the segment's coordinates (own loads excluded).".into(),
+        doc: "Backward kernel differentiated along the segment's coordinates (own loads excluded)."
+            .into(),
         outputs,
         groups: vec![bwd_group(&bv)],
     }
@@ -594,7 +667,11 @@ struct PlaceVars {
 /// Jacobian `J(s) = dr/dq`.
 pub fn place() -> KernelDef {
     let u = var("hh_up");
-    let pv = PlaceVars { coords: Coords::new(), pt: Point::new(u.ex.clone(), "hh_fp"), u };
+    let pv = PlaceVars {
+        coords: Coords::new(),
+        pt: Point::new(u.ex.clone(), "hh_fp"),
+        u,
+    };
     let c = &pv.coords;
     let p = offset(c, &pv.pt);
     let mut outputs: Vec<Ex> = p.0.to_vec();

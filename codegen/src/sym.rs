@@ -21,7 +21,10 @@ pub struct Var {
 /// The variable called `name` (global in Symbolica's state; the same name is the same symbol).
 pub fn var(name: &str) -> Var {
     let sym = symbol!(name);
-    Var { sym, ex: Atom::var(sym) }
+    Var {
+        sym,
+        ex: Atom::var(sym),
+    }
 }
 
 /// The integer `n`.
@@ -110,10 +113,14 @@ pub struct M3(pub [[Ex; 3]; 3]);
 impl M3 {
     /// `self * v`.
     pub fn mul_v(&self, v: &V3) -> V3 {
-        V3(std::array::from_fn(|i| &self.0[i][0] * &v.0[0] + &self.0[i][1] * &v.0[1] + &self.0[i][2] * &v.0[2]))
+        V3(std::array::from_fn(|i| {
+            &self.0[i][0] * &v.0[0] + &self.0[i][1] * &v.0[1] + &self.0[i][2] * &v.0[2]
+        }))
     }
     /// `self^T * v`.
     pub fn tmul_v(&self, v: &V3) -> V3 {
-        V3(std::array::from_fn(|i| &self.0[0][i] * &v.0[0] + &self.0[1][i] * &v.0[1] + &self.0[2][i] * &v.0[2]))
+        V3(std::array::from_fn(|i| {
+            &self.0[0][i] * &v.0[0] + &self.0[1][i] * &v.0[1] + &self.0[2][i] * &v.0[2]
+        }))
     }
 }

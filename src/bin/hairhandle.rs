@@ -65,9 +65,19 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Simulate { scene, out, solver, points_per_segment, step_budget } => {
-            simulate(&scene, &out, solver, points_per_segment as usize, step_budget.into())
-        }
+        Command::Simulate {
+            scene,
+            out,
+            solver,
+            points_per_segment,
+            step_budget,
+        } => simulate(
+            &scene,
+            &out,
+            solver,
+            points_per_segment as usize,
+            step_budget.into(),
+        ),
         Command::Report { report } => hairhandle::report::run(report).map(|()| Ended::Completed),
     };
     match result {
@@ -102,12 +112,24 @@ impl Progress {
     /// For `frames` frames (counting the one at t = 0).
     fn new(frames: usize) -> Self {
         let tty = std::io::stderr().is_terminal();
-        let bar = if tty { ProgressBar::with_draw_target(Some(frames as u64), ProgressDrawTarget::stderr()) } else { ProgressBar::hidden() };
-        if let Ok(style) = ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} frames, {msg}") {
+        let bar = if tty {
+            ProgressBar::with_draw_target(Some(frames as u64), ProgressDrawTarget::stderr())
+        } else {
+            ProgressBar::hidden()
+        };
+        if let Ok(style) =
+            ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} frames, {msg}")
+        {
             bar.set_style(style.progress_chars("=> "));
         }
         let now = Instant::now();
-        Progress { bar, tty, frames, start: now, last_line: now }
+        Progress {
+            bar,
+            tty,
+            frames,
+            start: now,
+            last_line: now,
+        }
     }
 
     /// `done` frames written, the last at simulated time `t` (s).
@@ -137,10 +159,20 @@ fn install_interrupt(stop: Arc<AtomicBool>, bar: ProgressBar) -> Result<(), ctrl
     })
 }
 
-fn simulate(scene_path: &Path, out: &Path, kind: SolverKind, per_segment: usize, step_budget: i64) -> Result<Ended, BoxError> {
+fn simulate(
+    scene_path: &Path,
+    out: &Path,
+    kind: SolverKind,
+    per_segment: usize,
+    step_budget: i64,
+) -> Result<Ended, BoxError> {
     let scene = Scene::load(scene_path)?;
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
-    let tol = Tolerances { rtol: scene.rtol, atol: scene.atol, analytic_jacobian: true };
+    let tol = Tolerances {
+        rtol: scene.rtol,
+        atol: scene.atol,
+        analytic_jacobian: true,
+    };
     let stop = Arc::new(AtomicBool::new(false));
     let mut runs = Vec::with_capacity(scene.strands.len());
     let mut summaries = Vec::with_capacity(scene.strands.len());
@@ -149,13 +181,19 @@ fn simulate(scene_path: &Path, out: &Path, kind: SolverKind, per_segment: usize,
         let name = dynamics.name();
         let mut run = StrandRun::with_step_budget(dynamics, q0, tol, step_budget)?;
         run.set_interrupt(stop.clone());
-        summaries.push(StrandSummary::new(model.segments(), name, run.energy().total(), &run.stats()));
+        summaries.push(StrandSummary::new(
+            model.segments(),
+            name,
+            run.energy().total(),
+            &run.stats(),
+        ));
         runs.push(run);
     }
     let mut writer = FrameWriter::create(out)?;
     let frames = scene.frames();
     let mut progress = Progress::new(frames + 1);
-    install_interrupt(stop.clone(), progress.bar.clone()).map_err(|e| format!("cannot install the Ctrl-C handler: {e}"))?;
+    install_interrupt(stop.clone(), progress.bar.clone())
+        .map_err(|e| format!("cannot install the Ctrl-C handler: {e}"))?;
     let start = Instant::now();
     let mut summary = Summary {
         scene: scene_path.display().to_string(),
@@ -174,7 +212,10 @@ fn simulate(scene_path: &Path, out: &Path, kind: SolverKind, per_segment: usize,
         frame_energies.clear();
         for (i, run) in runs.iter_mut().enumerate() {
             let reached = if stop.load(Ordering::SeqCst) {
-                Err(FrameError::Interrupted { target: t, reached: summary.t_end })
+                Err(FrameError::Interrupted {
+                    target: t,
+                    reached: summary.t_end,
+                })
             } else if frame > 0 {
                 run.advance_frame(t)
             } else {
@@ -184,7 +225,10 @@ fn simulate(scene_path: &Path, out: &Path, kind: SolverKind, per_segment: usize,
                 Ok(()) => {}
                 Err(FrameError::Interrupted { .. }) => {
                     interrupted = true;
-                    summary.outcome = format!("interrupted by Ctrl-C; the last complete frame is at t = {} s", summary.t_end);
+                    summary.outcome = format!(
+                        "interrupted by Ctrl-C; the last complete frame is at t = {} s",
+                        summary.t_end
+                    );
                     break 'frames;
                 }
                 Err(e) => {
@@ -221,12 +265,27 @@ fn simulate(scene_path: &Path, out: &Path, kind: SolverKind, per_segment: usize,
         out.display()
     );
     if interrupted {
-        eprintln!("interrupted: {} of {} frames written, up to t = {} s, in {}", summary.frames, frames + 1, summary.t_end, out.display());
+        eprintln!(
+            "interrupted: {} of {} frames written, up to t = {} s, in {}",
+            summary.frames,
+            frames + 1,
+            summary.t_end,
+            out.display()
+        );
         return Ok(Ended::Interrupted);
     }
     if summary.outcome != "completed" {
-        let hint = if budget_spent { "; --step-budget raises the budget" } else { "" };
-        return Err(format!("simulation stopped early ({}); frames so far are in {}{hint}", summary.outcome, out.display()).into());
+        let hint = if budget_spent {
+            "; --step-budget raises the budget"
+        } else {
+            ""
+        };
+        return Err(format!(
+            "simulation stopped early ({}); frames so far are in {}{hint}",
+            summary.outcome,
+            out.display()
+        )
+        .into());
     }
     Ok(Ended::Completed)
 }

@@ -35,7 +35,11 @@ impl Handwritten {
     /// A solver for `model` (validated by the caller, see [`StrandModel::validate`]).
     pub fn new(model: StrandModel) -> Self {
         let nodes = segment_nodes(&model);
-        Handwritten { model, nodes, contact: None }
+        Handwritten {
+            model,
+            nodes,
+            contact: None,
+        }
     }
 
     /// The residual over any scalar (the Jacobian runs it with duals).
@@ -50,7 +54,12 @@ fn segment_nodes(model: &StrandModel) -> Vec<Nodes> {
     model
         .lengths
         .iter()
-        .map(|&l| xi.iter().zip(&om).map(|(x, w)| (0.5 * l * (1.0 + x), 0.5 * l * w)).collect())
+        .map(|&l| {
+            xi.iter()
+                .zip(&om)
+                .map(|(x, w)| (0.5 * l * (1.0 + x), 0.5 * l * w))
+                .collect()
+        })
         .collect()
 }
 
@@ -103,7 +112,11 @@ impl StrandDynamics for Handwritten {
     fn forces(&mut self, q: &[f64], v: &[f64], f: &mut [f64]) {
         let dofs = q.len();
         let y: Vec<f64> = q.iter().chain(v).copied().collect();
-        let yp: Vec<f64> = v.iter().copied().chain(std::iter::repeat_n(0.0, dofs)).collect();
+        let yp: Vec<f64> = v
+            .iter()
+            .copied()
+            .chain(std::iter::repeat_n(0.0, dofs))
+            .collect();
         let mut res = vec![0.0; 2 * dofs];
         self.residual_generic(&y, &yp, &mut res);
         for (fi, r) in f.iter_mut().zip(&res[dofs..]) {
@@ -158,19 +171,29 @@ fn residual<S: Real>(
     let mut force = V3::<S>::zero();
     let mut moment = V3::<S>::zero();
     // Point of reference for `moment`: the end of the segment being processed.
-    let mut end_point = segments.last().map(|s| s.start.point).unwrap_or_else(V3::zero);
+    let mut end_point = segments
+        .last()
+        .map(|s| s.start.point)
+        .unwrap_or_else(V3::zero);
     for seg in (0..model.segments()).rev() {
         let state = &segments[seg];
         let frame_t = state.start.frame.transpose();
         let (k0, k1) = (q[2 * seg], q[2 * seg + 1]);
         let mut gen = [S::cst(0.0); 2];
         // Loads inside the segment, then everything beyond it through the segment end.
-        let beyond = Load { u: model.lengths[seg], point: end_point, force, moment: Some(moment) };
+        let beyond = Load {
+            u: model.lengths[seg],
+            point: end_point,
+            force,
+            moment: Some(moment),
+        };
         for load in state.loads.iter().chain(std::iter::once(&beyond)) {
             let f_local = frame_t.mul_v(load.force);
             let m_local = load.moment.map(|m| frame_t.mul_v(m));
             for (j, g) in gen.iter_mut().enumerate() {
-                let dk = |i: usize| Dual::new(if i == 0 { k0 } else { k1 }, S::cst((i == j) as u8 as f64));
+                let dk = |i: usize| {
+                    Dual::new(if i == 0 { k0 } else { k1 }, S::cst((i == j) as u8 as f64))
+                };
                 let map = segment_map(dk(0), dk(1), load.u);
                 let dp = map.p.map(|c| c.eps);
                 *g += f_local.dot(dp);
@@ -229,23 +252,44 @@ fn forward_pass<S: Real>(
             let moment = (model.rho_i > 0.0).then(|| {
                 // Isotropic section inertia: the generalized force is J_w^T (rhoI w omega').
                 let (rv, rdd) = (at.frame.map(|c| c.c0), at.frame.map(|c| c.c2.scale(2.0)));
-                rdd.mul_m(&rv.transpose()).axial().mul_s(S::cst(-model.rho_i * w))
+                rdd.mul_m(&rv.transpose())
+                    .axial()
+                    .mul_s(S::cst(-model.rho_i * w))
             });
-            loads.push(Load { u, point: r.map(|c| c.c0), force, moment });
+            loads.push(Load {
+                u,
+                point: r.map(|c| c.c0),
+                force,
+                moment,
+            });
         }
         if let Some(((cseg, u), f)) = contact {
             if cseg == seg {
                 let at = place.then(&segment_map(k0, k1, u));
                 let force = V3::from_f64([f[0], f[1], f[2]]);
-                loads.push(Load { u, point: at.point.map(|c| c.c0), force, moment: None });
+                loads.push(Load {
+                    u,
+                    point: at.point.map(|c| c.c0),
+                    force,
+                    moment: None,
+                });
             }
         }
-        let start = Placement { frame: place.frame.map(|c| c.c0), point: place.point.map(|c| c.c0) };
+        let start = Placement {
+            frame: place.frame.map(|c| c.c0),
+            point: place.point.map(|c| c.c0),
+        };
         out.push(SegmentState { start, loads });
         place = place.then(&segment_map(k0, k1, model.lengths[seg]));
     }
-    let tip = Placement { frame: place.frame.map(|c| c.c0), point: place.point.map(|c| c.c0) };
-    out.push(SegmentState { start: tip, loads: Vec::new() });
+    let tip = Placement {
+        frame: place.frame.map(|c| c.c0),
+        point: place.point.map(|c| c.c0),
+    };
+    out.push(SegmentState {
+        start: tip,
+        loads: Vec::new(),
+    });
     out
 }
 
@@ -290,6 +334,12 @@ pub fn energy(model: &StrandModel, q: &[f64], v: &[f64]) -> Energy {
         place = place.then(&segment_map(k0, k1, model.lengths[seg]));
     }
     let k = model.stiffness();
-    let elastic = (0..q.len()).map(|i| 0.5 * k[i] * (q[i] - model.rest[i]).powi(2)).sum();
-    Energy { kinetic, elastic, gravity }
+    let elastic = (0..q.len())
+        .map(|i| 0.5 * k[i] * (q[i] - model.rest[i]).powi(2))
+        .sum();
+    Energy {
+        kinetic,
+        elastic,
+        gravity,
+    }
 }

@@ -7,10 +7,8 @@
 mod handwritten;
 mod problem;
 
-
 pub use handwritten::{energy, Energy, Handwritten};
 pub use problem::{StartError, StrandProblem};
-
 
 use crate::model::kinematics;
 use crate::model::StrandModel;

@@ -19,7 +19,11 @@ impl StrandProblem {
     /// Wraps `dynamics`.
     pub fn new(dynamics: Box<dyn StrandDynamics>) -> Self {
         let n = 2 * dynamics.model().dofs();
-        StrandProblem { dynamics, jac: DMatrix::zeros(n, n), stop: None }
+        StrandProblem {
+            dynamics,
+            jac: DMatrix::zeros(n, n),
+            stop: None,
+        }
     }
 
     /// Makes the residual fail (unrecoverably) once `stop` is set: a way to interrupt an
@@ -30,7 +34,9 @@ impl StrandProblem {
 
     /// Whether the stop flag of [`set_stop`](Self::set_stop) is set.
     pub fn stopped(&self) -> bool {
-        self.stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed))
+        self.stop
+            .as_ref()
+            .is_some_and(|s| s.load(Ordering::Relaxed))
     }
 
     /// Consistent `y'(0)` for `y = (q, v)`: `q' = v` and `v'` solving `M v' = f(q, v)`.
@@ -46,7 +52,11 @@ impl StrandProblem {
     }
 
     /// `y'` of [`consistent_yp`](Self::consistent_yp) from the eigen-decomposition of `M(q)`.
-    fn yp_from(&mut self, eig: &nalgebra::SymmetricEigen<f64, nalgebra::Dyn>, y: &[f64]) -> Vec<f64> {
+    fn yp_from(
+        &mut self,
+        eig: &nalgebra::SymmetricEigen<f64, nalgebra::Dyn>,
+        y: &[f64],
+    ) -> Vec<f64> {
         let dofs = y.len() / 2;
         let (q, v) = y.split_at(dofs);
         let top = eig.eigenvalues.amax();
@@ -78,7 +88,9 @@ impl StrandProblem {
         let dofs = y.len() / 2;
         let eig = self.mass_eigen(&y[..dofs]);
         let top = eig.eigenvalues.amax();
-        let null: Vec<usize> = (0..dofs).filter(|&i| eig.eigenvalues[i] <= NULL_THRESHOLD * top).collect();
+        let null: Vec<usize> = (0..dofs)
+            .filter(|&i| eig.eigenvalues[i] <= NULL_THRESHOLD * top)
+            .collect();
         let mut y = y.to_vec();
         if !null.is_empty() {
             let basis = DMatrix::from_fn(dofs, null.len(), |r, c| eig.eigenvectors[(r, null[c])]);
@@ -97,7 +109,11 @@ impl StrandProblem {
         let mut force_scale = 0.0f64;
         for _ in 0..SETTLE_ITERATIONS {
             // q' = v makes the kinematic rows vanish; v' = 0 drops M v' from the others.
-            let yp: Vec<f64> = y[dofs..].iter().copied().chain(std::iter::repeat_n(0.0, dofs)).collect();
+            let yp: Vec<f64> = y[dofs..]
+                .iter()
+                .copied()
+                .chain(std::iter::repeat_n(0.0, dofs))
+                .collect();
             self.dynamics.residual(y, &yp, &mut res);
             let r = DVector::from_column_slice(&res[dofs..]);
             force_scale = force_scale.max(r.amax());
@@ -113,9 +129,14 @@ impl StrandProblem {
             let svd = h.svd(true, true);
             // `g` does not depend on `v` along some null direction: index 2.
             if svd.singular_values.min() <= SINGULAR_DAMPING * j_vv.amax().max(f64::MIN_POSITIVE) {
-                return Err(StartError::Index2 { directions: basis.ncols(), violation: g.amax() });
+                return Err(StartError::Index2 {
+                    directions: basis.ncols(),
+                    violation: g.amax(),
+                });
             }
-            let step = svd.solve(&(-g), 0.0).map_err(|_| StartError::NoConvergence { iterations: 0 })?;
+            let step = svd
+                .solve(&(-g), 0.0)
+                .map_err(|_| StartError::NoConvergence { iterations: 0 })?;
             let dv = basis * step;
             for (vi, d) in y[dofs..].iter_mut().zip(dv.iter()) {
                 *vi += d;
@@ -127,7 +148,9 @@ impl StrandProblem {
                 return Ok(());
             }
         }
-        Err(StartError::NoConvergence { iterations: SETTLE_ITERATIONS })
+        Err(StartError::NoConvergence {
+            iterations: SETTLE_ITERATIONS,
+        })
     }
 
     fn mass_eigen(&mut self, q: &[f64]) -> nalgebra::SymmetricEigen<f64, nalgebra::Dyn> {
@@ -180,7 +203,13 @@ impl DaeProblem for StrandProblem {
         self.jac.nrows()
     }
 
-    fn residual(&mut self, _t: f64, y: &[f64], yp: &[f64], res: &mut [f64]) -> Result<(), CallbackError> {
+    fn residual(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        yp: &[f64],
+        res: &mut [f64],
+    ) -> Result<(), CallbackError> {
         if self.stopped() {
             return Err(CallbackError::Unrecoverable);
         }

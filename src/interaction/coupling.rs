@@ -117,9 +117,15 @@ impl CoupledProblem {
     /// Sets the tool's force for time `t` and state `y`; returns the contact's arclength and
     /// damping matrix. Fails (stopping IDA) if the solver has no contact term, which
     /// [`CoupledStrand::new`] has already ruled out.
-    fn set_contact(&mut self, t: f64, y: &[f64]) -> Result<Option<(f64, Matrix3<f64>)>, CallbackError> {
+    fn set_contact(
+        &mut self,
+        t: f64,
+        y: &[f64],
+    ) -> Result<Option<(f64, Matrix3<f64>)>, CallbackError> {
         let Some(tool) = self.tool else {
-            self.dynamics.set_contact(None).map_err(|_| CallbackError::Unrecoverable)?;
+            self.dynamics
+                .set_contact(None)
+                .map_err(|_| CallbackError::Unrecoverable)?;
             return Ok(None);
         };
         let n = y.len() / 2;
@@ -128,7 +134,9 @@ impl CoupledProblem {
         let b = damping_matrix(&tool.coefficients, &tangent) * gain;
         let force = b * (v_tool - v_c);
         self.force = force;
-        self.dynamics.set_contact(Some(PointForce { s, force })).map_err(|_| CallbackError::Unrecoverable)?;
+        self.dynamics
+            .set_contact(Some(PointForce { s, force }))
+            .map_err(|_| CallbackError::Unrecoverable)?;
         Ok(Some((s, b)))
     }
 }
@@ -170,7 +178,8 @@ impl DaeProblem for CoupledProblem {
             // approximate matrix, and B dominates this block.
             let n = y.len() / 2;
             // The solver's own J(s) (generated: O(N) kernels; hand-written: duals).
-            self.dynamics.point_jacobian(&y[..n], s, &mut self.point_jac);
+            self.dynamics
+                .point_jacobian(&y[..n], s, &mut self.point_jac);
             let j = &self.point_jac;
             let jbj = j.transpose() * b * j;
             let mut block = self.jac.view_mut((n, n), (n, n));
@@ -272,10 +281,15 @@ impl CoupledStrand {
         }
         let mut dynamics = dynamics;
         // The tool touches the strand later: refuse a solver without the contact term now.
-        dynamics.set_contact(Some(PointForce { s: 0.0, force: Vector3::zeros() }))?;
+        dynamics.set_contact(Some(PointForce {
+            s: 0.0,
+            force: Vector3::zeros(),
+        }))?;
         dynamics.set_contact(None)?;
         let mut start = StrandProblem::new(dynamics);
-        let (y, yp) = start.consistent_start(&y).map_err(|e| IdaError::InvalidInput(e.to_string()))?;
+        let (y, yp) = start
+            .consistent_start(&y)
+            .map_err(|e| IdaError::InvalidInput(e.to_string()))?;
         let dynamics = start.dynamics;
         let name = dynamics.name();
         let problem = CoupledProblem {

@@ -10,10 +10,10 @@ use super::coupling::{CoupledStrand, CouplingConfig, StrandError, StrandShape, T
 use super::messages::{ContactCommand, SimCounters, SimFault, StrandFrame};
 use super::triple_buffer::{Publisher, Subscriber};
 use super::wisp::{settle, WispConfig};
-use crate::solver::solver_for;
 use crate::dynamics::StrandDynamics;
 use crate::haptics::HapticCoefficients;
 use crate::model::{HairType, StrandModel};
+use crate::solver::solver_for;
 use crate::solver::{SolverError, SolverKind};
 use crate::statics::StaticsError;
 use std::collections::HashMap;

@@ -1,4 +1,4 @@
-//! The four hair types of the paper's Table 1 (after [WFJ06]) and what they map to.
+//! The four hair types of the paper's Table 1 (after \[WFJ06\]) and what they map to.
 //!
 //! Table 1 gives, per type, the major-axis diameter `d` (um), the ellipticity `e` (major /
 //! minor axis), a bending stiffness printed as "10^-9 Nm" and a fibre friction force (cN).
@@ -102,7 +102,10 @@ impl HairType {
     /// Friction force (cN), with H2's missing value replaced by the mean of the others.
     pub fn friction_cn(self) -> f64 {
         self.row().friction_cn.unwrap_or_else(|| {
-            let known: Vec<f64> = Self::ALL.iter().filter_map(|h| h.row().friction_cn).collect();
+            let known: Vec<f64> = Self::ALL
+                .iter()
+                .filter_map(|h| h.row().friction_cn)
+                .collect();
             known.iter().sum::<f64>() / known.len() as f64
         })
     }
@@ -128,7 +131,9 @@ impl HairType {
 
     /// Parses "H1", "h2", "GA1", "gc3".
     pub fn parse(name: &str) -> Option<HairType> {
-        Self::ALL.into_iter().find(|h| h.name().eq_ignore_ascii_case(name))
+        Self::ALL
+            .into_iter()
+            .find(|h| h.name().eq_ignore_ascii_case(name))
     }
 
     /// The table's name.

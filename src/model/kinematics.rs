@@ -33,7 +33,11 @@ pub fn segment_map<S: Real>(k0: S, k1: S, u: f64) -> SegmentMap<S> {
         [-(a * k1), a * k0, one - b * x],
     ]);
     let p = V3([S::cst(u) - c * k1 * k1, c * k0 * k1, -(b * k1)]);
-    SegmentMap { e, p, abc: (a, b, c) }
+    SegmentMap {
+        e,
+        p,
+        abc: (a, b, c),
+    }
 }
 
 /// Angular generator `g_j(u) = (u I + b [w]x + c [w]x^2) e_j` of coordinate `j` (0 twist,
@@ -72,7 +76,10 @@ impl<S: Real> Placement<S> {
 
     /// This placement moved along a segment by `map`.
     pub fn then(&self, map: &SegmentMap<S>) -> Self {
-        Placement { frame: self.frame.mul_m(&map.e), point: self.point + self.frame.mul_v(map.p) }
+        Placement {
+            frame: self.frame.mul_m(&map.e),
+            point: self.point + self.frame.mul_v(map.p),
+        }
     }
 }
 
@@ -104,7 +111,10 @@ pub fn placement_at<S: Real>(model: &StrandModel, q: &[S], s: f64) -> Placement<
 pub fn centreline(model: &StrandModel, q: &[f64], s: f64) -> (Vector3<f64>, Matrix3<f64>) {
     let p = placement_at(model, q, s);
     let f = p.frame.values();
-    (Vector3::from(p.point.values()), Matrix3::from_fn(|i, j| f[i][j]))
+    (
+        Vector3::from(p.point.values()),
+        Matrix3::from_fn(|i, j| f[i][j]),
+    )
 }
 
 /// Centreline points at `per_segment` equally spaced points per segment plus the tip.

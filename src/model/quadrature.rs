@@ -3,7 +3,10 @@
 /// Nodes and weights of the `g`-point rule, `1 <= g <= 8`, computed by Newton's method on
 /// the Legendre polynomial (converges to machine precision in a few iterations).
 pub fn gauss_legendre(g: usize) -> (Vec<f64>, Vec<f64>) {
-    assert!((1..=super::strand::MAX_QUADRATURE).contains(&g), "validated by StrandModel");
+    assert!(
+        (1..=super::strand::MAX_QUADRATURE).contains(&g),
+        "validated by StrandModel"
+    );
     let mut nodes = vec![0.0; g];
     let mut weights = vec![0.0; g];
     for i in 0..g {
@@ -52,7 +55,11 @@ mod tests {
             let (x, w) = gauss_legendre(g);
             for k in 0..(2 * g) {
                 let q: f64 = x.iter().zip(&w).map(|(x, w)| w * x.powi(k as i32)).sum();
-                let exact = if k % 2 == 0 { 2.0 / (k as f64 + 1.0) } else { 0.0 };
+                let exact = if k % 2 == 0 {
+                    2.0 / (k as f64 + 1.0)
+                } else {
+                    0.0
+                };
                 assert!((q - exact).abs() < 1e-14, "g={g} k={k} {q} {exact}");
             }
         }

@@ -153,7 +153,11 @@ impl<S: Real> Jet2<S> {
     }
     /// `f(c0 + delta)` to second order, given `f`, `f'` and `f''` at `c0`.
     fn compose(self, f: S, df: S, ddf: S) -> Self {
-        Self::new(f, df * self.c1, df * self.c2 + (ddf * self.c1 * self.c1).scale(0.5))
+        Self::new(
+            f,
+            df * self.c1,
+            df * self.c2 + (ddf * self.c1 * self.c1).scale(0.5),
+        )
     }
 }
 

@@ -126,7 +126,10 @@ impl StrandModel {
 
     /// Stiffness diagonal `K = diag(l_Q GJ, l_Q EI)` (N m^2 * m).
     pub fn stiffness(&self) -> Vec<f64> {
-        self.lengths.iter().flat_map(|l| [l * self.gj, l * self.ei]).collect()
+        self.lengths
+            .iter()
+            .flat_map(|l| [l * self.gj, l * self.ei])
+            .collect()
     }
 
     /// Checks every parameter; the error names the first bad one.
@@ -145,15 +148,25 @@ impl StrandModel {
                 return bad(name.into(), v, "must be finite and > 0");
             }
         }
-        for (name, v) in [("gamma", self.gamma), ("nu", self.nu), ("rho_i", self.rho_i)] {
+        for (name, v) in [
+            ("gamma", self.gamma),
+            ("nu", self.nu),
+            ("rho_i", self.rho_i),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(name.into(), v, "must be finite and >= 0");
             }
         }
         if self.rest.len() != self.dofs() {
-            return Err(ModelError::RestLength { got: self.rest.len(), expected: self.dofs() });
+            return Err(ModelError::RestLength {
+                got: self.rest.len(),
+                expected: self.dofs(),
+            });
         }
-        let vectors = [("gravity", self.gravity.as_slice()), ("root", self.root.as_slice())];
+        let vectors = [
+            ("gravity", self.gravity.as_slice()),
+            ("root", self.root.as_slice()),
+        ];
         for (name, v) in vectors.into_iter().chain([("rest", self.rest.as_slice())]) {
             if let Some((i, &x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
                 return bad(format!("{name}[{i}]"), x, "must be finite");
@@ -162,10 +175,18 @@ impl StrandModel {
         let f = &self.root_frame;
         let err = (f.transpose() * f - Matrix3::identity()).abs().max();
         if f.iter().any(|x| !x.is_finite()) || err > 1e-9 || f.determinant() < 0.0 {
-            return bad("root_frame".into(), err, "must be a rotation (orthonormal, det +1)");
+            return bad(
+                "root_frame".into(),
+                err,
+                "must be a rotation (orthonormal, det +1)",
+            );
         }
         if !(1..=MAX_QUADRATURE).contains(&self.quadrature) {
-            return bad("quadrature".into(), self.quadrature as f64, "must be 1..=8 points");
+            return bad(
+                "quadrature".into(),
+                self.quadrature as f64,
+                "must be 1..=8 points",
+            );
         }
         Ok(())
     }
@@ -181,13 +202,27 @@ mod tests {
         assert_eq!(m.validate(), Ok(()));
         let mut bad = m.clone();
         bad.lengths[3] = -0.01;
-        assert!(bad.validate().unwrap_err().to_string().contains("segment length 3"));
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("segment length 3"));
         let mut bad = m.clone();
         bad.root_frame[(0, 0)] = f64::NAN;
-        assert!(bad.validate().unwrap_err().to_string().contains("root_frame"));
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("root_frame"));
         let mut bad = m;
         bad.rest.pop();
-        assert!(matches!(bad.validate(), Err(ModelError::RestLength { got: 19, expected: 20 })));
+        assert!(matches!(
+            bad.validate(),
+            Err(ModelError::RestLength {
+                got: 19,
+                expected: 20
+            })
+        ));
     }
 
     #[test]

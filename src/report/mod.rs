@@ -68,11 +68,18 @@ pub enum ReportCommand {
 /// A stability case that misses its expected outcome is an error (after the files are written).
 pub fn run(cmd: ReportCommand) -> Result<(), Box<dyn std::error::Error>> {
     match cmd {
-        ReportCommand::WorkPrecision { out, scene, quick, repeats } => {
+        ReportCommand::WorkPrecision {
+            out,
+            scene,
+            quick,
+            repeats,
+        } => {
             let config = work_precision::Config {
                 scenes: scene,
                 quick,
-                repeats: repeats.map(|r| r as usize).unwrap_or(if quick { 1 } else { 3 }),
+                repeats: repeats
+                    .map(|r| r as usize)
+                    .unwrap_or(if quick { 1 } else { 3 }),
                 progress: true,
             };
             let report = work_precision::work_precision(&config)?;
@@ -85,15 +92,27 @@ pub fn run(cmd: ReportCommand) -> Result<(), Box<dyn std::error::Error>> {
             }
         }
         ReportCommand::Stability { out, case, quick } => {
-            let config = stability::Config { cases: case, quick, progress: true };
+            let config = stability::Config {
+                cases: case,
+                quick,
+                progress: true,
+            };
             let report = stability::stability(&config)?;
             let files = report.write(&out, &command_line())?;
             for f in files {
                 println!("wrote {}", f.display());
             }
-            let failed: Vec<&str> = report.cases.iter().filter(|c| !c.passed).map(|c| c.name.as_str()).collect();
+            let failed: Vec<&str> = report
+                .cases
+                .iter()
+                .filter(|c| !c.passed)
+                .map(|c| c.name.as_str())
+                .collect();
             if failed.is_empty() {
-                println!("stability: all {} cases met their expected outcome", report.cases.len());
+                println!(
+                    "stability: all {} cases met their expected outcome",
+                    report.cases.len()
+                );
             } else {
                 // The files are written; the exit status tells a script that a case regressed.
                 return Err(format!(
@@ -174,12 +193,18 @@ pub enum ReportError {
 
 /// Writes `text` to `path`, as a [`ReportError::Io`] on failure.
 pub(crate) fn write_file(path: &std::path::Path, text: &str) -> Result<(), ReportError> {
-    std::fs::write(path, text).map_err(|source| ReportError::Io { path: path.to_path_buf(), source })
+    std::fs::write(path, text).map_err(|source| ReportError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// Creates `dir` (and parents).
 pub(crate) fn create_dir(dir: &std::path::Path) -> Result<(), ReportError> {
-    std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.to_path_buf(), source })
+    std::fs::create_dir_all(dir).map_err(|source| ReportError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })
 }
 
 /// A progress bar on stderr, or a hidden one.

@@ -49,8 +49,18 @@ fn ranges(panel: &Panel) -> ((f64, f64), (f64, f64)) {
 /// The colour of curve `i` (RGB).
 fn colour(i: usize) -> (u8, u8, u8) {
     const C: [(u8, u8, u8); 12] = [
-        (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75),
-        (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207), (0, 0, 0), (120, 120, 255),
+        (31, 119, 180),
+        (255, 127, 14),
+        (44, 160, 44),
+        (214, 39, 40),
+        (148, 103, 189),
+        (140, 86, 75),
+        (227, 119, 194),
+        (127, 127, 127),
+        (188, 189, 34),
+        (23, 190, 207),
+        (0, 0, 0),
+        (120, 120, 255),
     ];
     C[i % C.len()]
 }
@@ -76,14 +86,17 @@ fn decade_exponents(lo: f64, hi: f64) -> std::ops::RangeInclusive<i32> {
 /// All text goes through [`crate::font`] (no system font is needed); a panic inside plotters
 /// is caught and returned as an error, so a plot never takes a report down.
 pub fn png(path: &Path, panels: &[Panel], y_label: &str, x_label: &str) -> Result<(), String> {
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| draw_png(path, panels, y_label, x_label)))
-        .unwrap_or_else(|_| Err("plotters panicked while drawing".into()))
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        draw_png(path, panels, y_label, x_label)
+    }))
+    .unwrap_or_else(|_| Err("plotters panicked while drawing".into()))
 }
 
 fn draw_png(path: &Path, panels: &[Panel], y_label: &str, x_label: &str) -> Result<(), String> {
     let rows = panels.len().div_ceil(2).max(1);
     let cols = if panels.len() > 1 { 2 } else { 1 };
-    let root = BitMapBackend::new(path, (PANEL.0 * cols as u32, PANEL.1 * rows as u32)).into_drawing_area();
+    let root = BitMapBackend::new(path, (PANEL.0 * cols as u32, PANEL.1 * rows as u32))
+        .into_drawing_area();
     let e = |e: &dyn std::fmt::Display| e.to_string();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let ink = RGBColor(0, 0, 0);
@@ -104,8 +117,14 @@ fn draw_png(path: &Path, panels: &[Panel], y_label: &str, x_label: &str) -> Resu
             for m in 1..10 {
                 let x = m as f64 * 10f64.powi(d);
                 if x > x0 && x < x1 {
-                    let c = if m == 1 { RGBColor(200, 200, 200) } else { RGBColor(238, 238, 238) };
-                    chart.draw_series(LineSeries::new([(x, y0), (x, y1)], c)).map_err(|x| e(&x))?;
+                    let c = if m == 1 {
+                        RGBColor(200, 200, 200)
+                    } else {
+                        RGBColor(238, 238, 238)
+                    };
+                    chart
+                        .draw_series(LineSeries::new([(x, y0), (x, y1)], c))
+                        .map_err(|x| e(&x))?;
                 }
             }
         }
@@ -113,13 +132,22 @@ fn draw_png(path: &Path, panels: &[Panel], y_label: &str, x_label: &str) -> Resu
             for m in 1..10 {
                 let y = m as f64 * 10f64.powi(d);
                 if y > y0 && y < y1 {
-                    let c = if m == 1 { RGBColor(200, 200, 200) } else { RGBColor(238, 238, 238) };
-                    chart.draw_series(LineSeries::new([(x0, y), (x1, y)], c)).map_err(|x| e(&x))?;
+                    let c = if m == 1 {
+                        RGBColor(200, 200, 200)
+                    } else {
+                        RGBColor(238, 238, 238)
+                    };
+                    chart
+                        .draw_series(LineSeries::new([(x0, y), (x1, y)], c))
+                        .map_err(|x| e(&x))?;
                 }
             }
         }
         chart
-            .draw_series(std::iter::once(Rectangle::new([(x0, y0), (x1, y1)], ink.stroke_width(1))))
+            .draw_series(std::iter::once(Rectangle::new(
+                [(x0, y0), (x1, y1)],
+                ink.stroke_width(1),
+            )))
             .map_err(|x| e(&x))?;
         // Tick labels, axis names and title, in the bitmap font (absolute pixels).
         for d in decade_exponents(x0, x1) {
@@ -134,21 +162,52 @@ fn draw_png(path: &Path, panels: &[Panel], y_label: &str, x_label: &str) -> Resu
         }
         let (left, bottom) = chart.backend_coord(&(x0, y0));
         let (right, upper) = chart.backend_coord(&(x1, y1));
-        font::draw(&root, x_label, ((left + right - font::width(x_label, 2)) / 2, bottom + 32), 2, ink)?;
+        font::draw(
+            &root,
+            x_label,
+            ((left + right - font::width(x_label, 2)) / 2, bottom + 32),
+            2,
+            ink,
+        )?;
         let (area_x, _) = top.get_pixel_range();
-        font::draw_vertical(&root, y_label, (area_x.start + 8, (upper + bottom + font::width(y_label, 2)) / 2), 2, ink)?;
-        font::draw(&root, &panel.title, ((left + right - font::width(&panel.title, 3)) / 2, upper - 32), 3, ink)?;
+        font::draw_vertical(
+            &root,
+            y_label,
+            (
+                area_x.start + 8,
+                (upper + bottom + font::width(y_label, 2)) / 2,
+            ),
+            2,
+            ink,
+        )?;
+        font::draw(
+            &root,
+            &panel.title,
+            (
+                (left + right - font::width(&panel.title, 3)) / 2,
+                upper - 32,
+            ),
+            3,
+            ink,
+        )?;
         // Series.
         for (i, c) in panel.curves.iter().enumerate() {
             let (r, g, b) = colour(i);
             let col = RGBColor(r, g, b);
             if c.markers_only {
                 chart
-                    .draw_series(c.points.iter().map(|&p| TriangleMarker::new(p, 7, col.filled())))
+                    .draw_series(
+                        c.points
+                            .iter()
+                            .map(|&p| TriangleMarker::new(p, 7, col.filled())),
+                    )
                     .map_err(|x| e(&x))?;
             } else {
                 chart
-                    .draw_series(LineSeries::new(c.points.iter().copied(), col.stroke_width(2)))
+                    .draw_series(LineSeries::new(
+                        c.points.iter().copied(),
+                        col.stroke_width(2),
+                    ))
                     .map_err(|x| e(&x))?;
                 chart
                     .draw_series(c.points.iter().map(|&p| Circle::new(p, 3, col.filled())))
@@ -163,9 +222,14 @@ fn draw_png(path: &Path, panels: &[Panel], y_label: &str, x_label: &str) -> Resu
             let (sx, sy) = legend_slot(i);
             let (lx, ly) = (lx_range.start + sx, ly_range.start + sy);
             if c.markers_only {
-                root.draw(&TriangleMarker::new((lx + 11, ly), 6, col.filled())).map_err(|x| e(&x))?;
+                root.draw(&TriangleMarker::new((lx + 11, ly), 6, col.filled()))
+                    .map_err(|x| e(&x))?;
             } else {
-                root.draw(&PathElement::new(vec![(lx, ly), (lx + 22, ly)], col.stroke_width(3))).map_err(|x| e(&x))?;
+                root.draw(&PathElement::new(
+                    vec![(lx, ly), (lx + 22, ly)],
+                    col.stroke_width(3),
+                ))
+                .map_err(|x| e(&x))?;
             }
             font::draw(&root, &c.label, (lx + 32, ly - 7), 2, ink)?;
         }
@@ -174,7 +238,9 @@ fn draw_png(path: &Path, panels: &[Panel], y_label: &str, x_label: &str) -> Resu
 }
 
 fn xml(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// The same panels as an SVG document (no fonts or libraries needed).
@@ -189,12 +255,22 @@ pub fn svg(panels: &[Panel], y_label: &str, x_label: &str) -> String {
     );
     for (k, panel) in panels.iter().enumerate() {
         let (ox, oy) = ((k % 2) as f64 * pw, (k / 2) as f64 * ph);
-        let (l, r, t, b) = (ox + 90.0, ox + pw - 20.0, oy + 45.0, oy + CHART_HEIGHT as f64 - 60.0);
+        let (l, r, t, b) = (
+            ox + 90.0,
+            ox + pw - 20.0,
+            oy + 45.0,
+            oy + CHART_HEIGHT as f64 - 60.0,
+        );
         let ((x0, x1), (y0, y1)) = ranges(panel);
         let (lx0, lx1, ly0, ly1) = (x0.log10(), x1.log10(), y0.log10(), y1.log10());
         let px = |x: f64| l + (x.log10() - lx0) / (lx1 - lx0) * (r - l);
         let py = |y: f64| b - (y.log10() - ly0) / (ly1 - ly0) * (b - t);
-        s += &format!("<text x=\"{}\" y=\"{}\" font-size=\"20\" text-anchor=\"middle\">{}</text>\n", (l + r) / 2.0, oy + 28.0, xml(&panel.title));
+        s += &format!(
+            "<text x=\"{}\" y=\"{}\" font-size=\"20\" text-anchor=\"middle\">{}</text>\n",
+            (l + r) / 2.0,
+            oy + 28.0,
+            xml(&panel.title)
+        );
         s += &format!("<rect x=\"{l}\" y=\"{t}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"black\"/>\n", r - l, b - t);
         for d in (lx0 as i32)..=(lx1 as i32) {
             let x = px(10f64.powi(d));
@@ -204,7 +280,12 @@ pub fn svg(panels: &[Panel], y_label: &str, x_label: &str) -> String {
             let y = py(10f64.powi(d));
             s += &format!("<line x1=\"{l}\" y1=\"{y}\" x2=\"{r}\" y2=\"{y}\" stroke=\"#ddd\"/><text x=\"{}\" y=\"{}\" font-size=\"12\" text-anchor=\"end\">1e{d}</text>\n", l - 6.0, y + 4.0);
         }
-        s += &format!("<text x=\"{}\" y=\"{}\" font-size=\"14\" text-anchor=\"middle\">{}</text>\n", (l + r) / 2.0, b + 40.0, xml(x_label));
+        s += &format!(
+            "<text x=\"{}\" y=\"{}\" font-size=\"14\" text-anchor=\"middle\">{}</text>\n",
+            (l + r) / 2.0,
+            b + 40.0,
+            xml(x_label)
+        );
         s += &format!(
             "<text x=\"{}\" y=\"{}\" font-size=\"14\" text-anchor=\"middle\" transform=\"rotate(-90 {} {})\">{}</text>\n",
             ox + 25.0, (t + b) / 2.0, ox + 25.0, (t + b) / 2.0, xml(y_label)
@@ -213,15 +294,34 @@ pub fn svg(panels: &[Panel], y_label: &str, x_label: &str) -> String {
             let (cr, cg, cb) = colour(i);
             let col = format!("rgb({cr},{cg},{cb})");
             if !c.markers_only && c.points.len() > 1 {
-                let pts: Vec<String> = c.points.iter().map(|&(x, y)| format!("{:.1},{:.1}", px(x), py(y))).collect();
-                s += &format!("<polyline points=\"{}\" fill=\"none\" stroke=\"{col}\" stroke-width=\"2\"/>\n", pts.join(" "));
+                let pts: Vec<String> = c
+                    .points
+                    .iter()
+                    .map(|&(x, y)| format!("{:.1},{:.1}", px(x), py(y)))
+                    .collect();
+                s += &format!(
+                    "<polyline points=\"{}\" fill=\"none\" stroke=\"{col}\" stroke-width=\"2\"/>\n",
+                    pts.join(" ")
+                );
             }
             for &(x, y) in &c.points {
                 if c.markers_only {
                     let (cx, cy) = (px(x), py(y));
-                    s += &format!("<polygon points=\"{},{} {},{} {},{}\" fill=\"{col}\"/>\n", cx, cy - 7.0, cx - 6.0, cy + 5.0, cx + 6.0, cy + 5.0);
+                    s += &format!(
+                        "<polygon points=\"{},{} {},{} {},{}\" fill=\"{col}\"/>\n",
+                        cx,
+                        cy - 7.0,
+                        cx - 6.0,
+                        cy + 5.0,
+                        cx + 6.0,
+                        cy + 5.0
+                    );
                 } else {
-                    s += &format!("<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"{col}\"/>\n", px(x), py(y));
+                    s += &format!(
+                        "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"{col}\"/>\n",
+                        px(x),
+                        py(y)
+                    );
                 }
             }
             let (sx, sy) = legend_slot(i);

@@ -20,11 +20,13 @@
 //! ([`StrandProblem::consistent_start`]), and IDA gets the same options apart from the budget.
 
 use super::solver_error_kind;
-use crate::solver::{solver_for_needs, SolverKind};
-use crate::dynamics::{energy, ContactUnsupported, Energy, PointForce, StrandDynamics, StrandProblem};
+use crate::dynamics::{
+    energy, ContactUnsupported, Energy, PointForce, StrandDynamics, StrandProblem,
+};
 use crate::ida::{CallbackError, DaeProblem, Ida, IdaError, IdaOptions, IdaStats, Tolerance};
 use crate::model::kinematics::polyline;
 use crate::model::StrandModel;
+use crate::solver::{solver_for_needs, SolverKind};
 use nalgebra::{DMatrix, DMatrixViewMut, DVector, Vector3};
 use std::time::Instant;
 
@@ -64,14 +66,22 @@ impl ContactScript {
     /// The contact at time `t` (a step is on for `t > t_on`).
     pub fn at(&self, t: f64) -> Option<PointForce> {
         match *self {
-            ContactScript::Stroke { s0, s1, duration, force } => {
+            ContactScript::Stroke {
+                s0,
+                s1,
+                duration,
+                force,
+            } => {
                 if !(0.0..=duration).contains(&t) {
                     return None;
                 }
                 let x = t / duration;
                 let s = s0 + (s1 - s0) * x * x * (3.0 - 2.0 * x);
                 let w = (std::f64::consts::PI * x).sin().powi(2);
-                Some(PointForce { s, force: force * w })
+                Some(PointForce {
+                    s,
+                    force: force * w,
+                })
             }
             ContactScript::Step { t_on, s, force } => (t > t_on).then_some(PointForce { s, force }),
         }
@@ -222,10 +232,17 @@ impl std::fmt::Display for Outcome {
         match self {
             Outcome::Finished => write!(f, "finished"),
             Outcome::Rejected { kind, message } => write!(f, "rejected ({kind}): {message}"),
-            Outcome::Failed { t, kind, message } => write!(f, "failed at t = {t:.6e} s ({kind}): {message}"),
-            Outcome::StepBudget { t, steps } => write!(f, "step budget exhausted at t = {t:.6e} s after {steps} steps"),
+            Outcome::Failed { t, kind, message } => {
+                write!(f, "failed at t = {t:.6e} s ({kind}): {message}")
+            }
+            Outcome::StepBudget { t, steps } => write!(
+                f,
+                "step budget exhausted at t = {t:.6e} s after {steps} steps"
+            ),
             Outcome::BlewUp { t, why } => write!(f, "blew up at t = {t:.6e} s: {why}"),
-            Outcome::NonFinite { t } => write!(f, "non-finite state at t = {t:.6e} s without an error"),
+            Outcome::NonFinite { t } => {
+                write!(f, "non-finite state at t = {t:.6e} s without an error")
+            }
         }
     }
 }
@@ -304,20 +321,34 @@ impl Trajectory {
 
     /// Largest `|E(t) - E(0)|` over the samples (J); 0 without samples.
     pub fn max_energy_change(&self) -> f64 {
-        let Some(e0) = self.energies.first().map(Energy::total) else { return 0.0 };
-        self.energies.iter().map(|e| (e.total() - e0).abs()).fold(0.0, f64::max)
+        let Some(e0) = self.energies.first().map(Energy::total) else {
+            return 0.0;
+        };
+        self.energies
+            .iter()
+            .map(|e| (e.total() - e0).abs())
+            .fold(0.0, f64::max)
     }
 
     /// Largest `E(t) - E(0)` over the samples (J): the largest energy gain (0 if none).
     pub fn max_energy_gain(&self) -> f64 {
-        let Some(e0) = self.energies.first().map(Energy::total) else { return 0.0 };
-        self.energies.iter().map(|e| e.total() - e0).fold(0.0, f64::max)
+        let Some(e0) = self.energies.first().map(Energy::total) else {
+            return 0.0;
+        };
+        self.energies
+            .iter()
+            .map(|e| e.total() - e0)
+            .fold(0.0, f64::max)
     }
 
     /// Whether any sample holds a non-finite number.
     pub fn any_non_finite(&self) -> bool {
         self.states.iter().flatten().any(|x| !x.is_finite())
-            || self.points.iter().flatten().any(|p| !p.iter().all(|x| x.is_finite()))
+            || self
+                .points
+                .iter()
+                .flatten()
+                .any(|p| !p.iter().all(|x| x.is_finite()))
     }
 }
 
@@ -334,13 +365,18 @@ pub struct ErrorNorms {
 
 /// The centreline distance of `run` from `reference`, if both finished on the same samples.
 pub fn error_norms(run: &Trajectory, reference: &Trajectory) -> Option<ErrorNorms> {
-    if !run.outcome.finished() || !reference.outcome.finished() || run.times.len() != reference.times.len() {
+    if !run.outcome.finished()
+        || !reference.outcome.finished()
+        || run.times.len() != reference.times.len()
+    {
         return None;
     }
     let (mut series_max, mut sum, mut count, mut final_max) = (0.0f64, 0.0, 0usize, 0.0f64);
     let last = run.points.len().checked_sub(1)?;
     for (k, (a, b)) in run.points.iter().zip(&reference.points).enumerate() {
-        if a.len() != b.len() || (run.times[k] - reference.times[k]).abs() > 1e-12 * (1.0 + reference.times[k]) {
+        if a.len() != b.len()
+            || (run.times[k] - reference.times[k]).abs() > 1e-12 * (1.0 + reference.times[k])
+        {
             return None;
         }
         for (p, r) in a.iter().zip(b) {
@@ -353,7 +389,11 @@ pub fn error_norms(run: &Trajectory, reference: &Trajectory) -> Option<ErrorNorm
             }
         }
     }
-    Some(ErrorNorms { final_max, series_max, series_rms: (sum / count.max(1) as f64).sqrt() })
+    Some(ErrorNorms {
+        final_max,
+        series_max,
+        series_rms: (sum / count.max(1) as f64).sqrt(),
+    })
 }
 
 /// Records samples and checks them.
@@ -373,10 +413,15 @@ impl Recorder<'_> {
         let (q, v) = y.split_at(dofs);
         let kmax = q.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         self.out.times.push(t);
-        self.out.points.push(polyline(self.model, q, self.per_segment));
+        self.out
+            .points
+            .push(polyline(self.model, q, self.per_segment));
         self.out.energies.push(energy(self.model, q, v));
         self.out.states.push(y.to_vec());
-        (kmax > BLOWUP_CURVATURE).then(|| Outcome::BlewUp { t, why: format!("curvature {kmax:.3e} rad/m") })
+        (kmax > BLOWUP_CURVATURE).then(|| Outcome::BlewUp {
+            t,
+            why: format!("curvature {kmax:.3e} rad/m"),
+        })
     }
 }
 
@@ -407,7 +452,13 @@ impl DaeProblem for ScriptedProblem {
         self.inner.len()
     }
 
-    fn residual(&mut self, t: f64, y: &[f64], yp: &[f64], res: &mut [f64]) -> Result<(), CallbackError> {
+    fn residual(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        res: &mut [f64],
+    ) -> Result<(), CallbackError> {
         self.apply(t).map_err(|_| CallbackError::Unrecoverable)?;
         self.inner.residual(t, y, yp, res)
     }
@@ -445,9 +496,16 @@ pub fn integrate(spec: &RunSpec, method: Method) -> Trajectory {
     let mut out = match check_spec(spec) {
         Err(outcome) => Trajectory::empty(outcome),
         Ok(()) => match solver_for_needs(&spec.model, spec.equations, spec.contact.is_some()) {
-            Err(e) => Trajectory::empty(Outcome::Rejected { kind: solver_error_kind(&e).into(), message: e.to_string() }),
+            Err(e) => Trajectory::empty(Outcome::Rejected {
+                kind: solver_error_kind(&e).into(),
+                message: e.to_string(),
+            }),
             Ok(dynamics) => match method {
-                Method::Ida { rtol, atol, analytic_jacobian } => run_ida(spec, dynamics, rtol, atol, analytic_jacobian),
+                Method::Ida {
+                    rtol,
+                    atol,
+                    analytic_jacobian,
+                } => run_ida(spec, dynamics, rtol, atol, analytic_jacobian),
                 Method::SymplecticEuler { h } => run_fixed(spec, dynamics, h, false),
                 Method::LinearlyImplicitEuler { h } => run_fixed(spec, dynamics, h, true),
             },
@@ -458,13 +516,25 @@ pub fn integrate(spec: &RunSpec, method: Method) -> Trajectory {
 }
 
 fn check_spec(spec: &RunSpec) -> Result<(), Outcome> {
-    let bad = |message: String| Err(Outcome::Rejected { kind: "InvalidInput".into(), message });
+    let bad = |message: String| {
+        Err(Outcome::Rejected {
+            kind: "InvalidInput".into(),
+            message,
+        })
+    };
     let dofs = spec.model.dofs();
     if spec.q0.len() != dofs || spec.v0.len() != dofs {
-        return bad(format!("q0 and v0 need {dofs} entries, got {} and {}", spec.q0.len(), spec.v0.len()));
+        return bad(format!(
+            "q0 and v0 need {dofs} entries, got {} and {}",
+            spec.q0.len(),
+            spec.v0.len()
+        ));
     }
     if !(spec.duration.is_finite() && spec.duration > 0.0) {
-        return bad(format!("duration = {} s must be finite and > 0", spec.duration));
+        return bad(format!(
+            "duration = {} s must be finite and > 0",
+            spec.duration
+        ));
     }
     if spec.samples == 0 || spec.per_segment == 0 || spec.step_budget < 1 {
         return bad("samples, per_segment and step_budget must be at least 1".into());
@@ -483,28 +553,54 @@ fn check_spec(spec: &RunSpec) -> Result<(), Outcome> {
     }
 }
 
-fn run_ida(spec: &RunSpec, dynamics: Box<dyn StrandDynamics>, rtol: f64, atol: f64, analytic: bool) -> Trajectory {
+fn run_ida(
+    spec: &RunSpec,
+    dynamics: Box<dyn StrandDynamics>,
+    rtol: f64,
+    atol: f64,
+    analytic: bool,
+) -> Trajectory {
     let solver = dynamics.name();
-    let mut problem = ScriptedProblem { inner: StrandProblem::new(dynamics), script: spec.contact, switched: false };
-    let switch = spec.contact.and_then(|c| c.switch_time()).filter(|&t| t < spec.duration);
+    let mut problem = ScriptedProblem {
+        inner: StrandProblem::new(dynamics),
+        script: spec.contact,
+        switched: false,
+    };
+    let switch = spec
+        .contact
+        .and_then(|c| c.switch_time())
+        .filter(|&t| t < spec.duration);
     if switch.is_some_and(|t| t <= 0.0) {
         problem.switched = true;
     }
     let y0: Vec<f64> = spec.q0.iter().chain(&spec.v0).copied().collect();
-    let mut rec = Recorder { model: &spec.model, per_segment: spec.per_segment, out: Trajectory::empty(Outcome::Finished) };
+    let mut rec = Recorder {
+        model: &spec.model,
+        per_segment: spec.per_segment,
+        out: Trajectory::empty(Outcome::Finished),
+    };
     rec.out.solver = solver;
     if let Err(e) = problem.apply(0.0) {
-        rec.out.outcome = Outcome::Rejected { kind: "ContactUnsupported".into(), message: e.to_string() };
+        rec.out.outcome = Outcome::Rejected {
+            kind: "ContactUnsupported".into(),
+            message: e.to_string(),
+        };
         return rec.out;
     }
     if y0.iter().any(|x| !x.is_finite()) {
-        rec.out.outcome = Outcome::Rejected { kind: "InvalidInput".into(), message: "initial state has a non-finite entry".into() };
+        rec.out.outcome = Outcome::Rejected {
+            kind: "InvalidInput".into(),
+            message: "initial state has a non-finite entry".into(),
+        };
         return rec.out;
     }
     let (y0, yp0) = match problem.inner.consistent_start(&y0) {
         Ok(start) => start,
         Err(e) => {
-            rec.out.outcome = Outcome::Rejected { kind: "InvalidInput".into(), message: e.to_string() };
+            rec.out.outcome = Outcome::Rejected {
+                kind: "InvalidInput".into(),
+                message: e.to_string(),
+            };
             return rec.out;
         }
     };
@@ -518,7 +614,10 @@ fn run_ida(spec: &RunSpec, dynamics: Box<dyn StrandDynamics>, rtol: f64, atol: f
     let mut ida = match Ida::new(problem, 0.0, &y0, &yp0, &opts) {
         Ok(ida) => ida,
         Err(e) => {
-            rec.out.outcome = Outcome::Rejected { kind: ida_error_kind(&e), message: e.to_string() };
+            rec.out.outcome = Outcome::Rejected {
+                kind: ida_error_kind(&e),
+                message: e.to_string(),
+            };
             return rec.out;
         }
     };
@@ -529,7 +628,10 @@ fn run_ida(spec: &RunSpec, dynamics: Box<dyn StrandDynamics>, rtol: f64, atol: f
     let mut pending = switch.filter(|&t| t > 0.0);
     if let Some(ts) = pending {
         if let Err(e) = ida.set_stop_time(ts) {
-            rec.out.outcome = Outcome::Rejected { kind: ida_error_kind(&e), message: e.to_string() };
+            rec.out.outcome = Outcome::Rejected {
+                kind: ida_error_kind(&e),
+                message: e.to_string(),
+            };
             return rec.out;
         }
     }
@@ -537,21 +639,31 @@ fn run_ida(spec: &RunSpec, dynamics: Box<dyn StrandDynamics>, rtol: f64, atol: f
     let fail = |e: IdaError, ida: &Ida<ScriptedProblem>, counters: &Counters| -> Outcome {
         let t = ida.current_time();
         match &e {
-            IdaError::Solver { name, .. } if name == "IDA_TOO_MUCH_WORK" => {
-                Outcome::StepBudget { t, steps: counters.steps + ida.stats().steps }
-            }
-            _ => Outcome::Failed { t, kind: ida_error_kind(&e), message: e.to_string() },
+            IdaError::Solver { name, .. } if name == "IDA_TOO_MUCH_WORK" => Outcome::StepBudget {
+                t,
+                steps: counters.steps + ida.stats().steps,
+            },
+            _ => Outcome::Failed {
+                t,
+                kind: ida_error_kind(&e),
+                message: e.to_string(),
+            },
         }
     };
     // One internal step at a time (IDA_ONE_STEP: the same steps as IDA_NORMAL), so that the
     // step budget is exact; samples are interpolated inside the step that passes them.
-    let times: Vec<f64> = (1..=spec.samples).map(|k| spec.duration * k as f64 / spec.samples as f64).collect();
+    let times: Vec<f64> = (1..=spec.samples)
+        .map(|k| spec.duration * k as f64 / spec.samples as f64)
+        .collect();
     let mut next = 0;
     let mut outcome = Outcome::Finished;
     'run: while next < times.len() {
         let steps = counters.steps + ida.stats().steps;
         if steps >= spec.step_budget {
-            outcome = Outcome::StepBudget { t: ida.current_time(), steps };
+            outcome = Outcome::StepBudget {
+                t: ida.current_time(),
+                steps,
+            };
             break 'run;
         }
         // With a stop time at the switch, IDA stops exactly there.
@@ -565,7 +677,11 @@ fn run_ida(spec: &RunSpec, dynamics: Box<dyn StrandDynamics>, rtol: f64, atol: f
             let y = match ida.interpolate(t) {
                 Ok(state) => state.y.to_vec(),
                 Err(e) => {
-                    outcome = Outcome::Failed { t, kind: ida_error_kind(&e), message: e.to_string() };
+                    outcome = Outcome::Failed {
+                        t,
+                        kind: ida_error_kind(&e),
+                        message: e.to_string(),
+                    };
                     break 'run;
                 }
             };
@@ -581,7 +697,11 @@ fn run_ida(spec: &RunSpec, dynamics: Box<dyn StrandDynamics>, rtol: f64, atol: f
             let y = match ida.interpolate(ts) {
                 Ok(state) => state.y.to_vec(),
                 Err(e) => {
-                    outcome = Outcome::Failed { t: ts, kind: ida_error_kind(&e), message: e.to_string() };
+                    outcome = Outcome::Failed {
+                        t: ts,
+                        kind: ida_error_kind(&e),
+                        message: e.to_string(),
+                    };
                     break 'run;
                 }
             };
@@ -589,18 +709,30 @@ fn run_ida(spec: &RunSpec, dynamics: Box<dyn StrandDynamics>, rtol: f64, atol: f
             let problem = ida.problem_mut();
             problem.switched = true;
             if let Err(e) = problem.apply(ts) {
-                outcome = Outcome::Failed { t: ts, kind: "ContactUnsupported".into(), message: e.to_string() };
+                outcome = Outcome::Failed {
+                    t: ts,
+                    kind: "ContactUnsupported".into(),
+                    message: e.to_string(),
+                };
                 break 'run;
             }
             let (y, yp) = match problem.inner.consistent_start(&y) {
                 Ok(start) => start,
                 Err(e) => {
-                    outcome = Outcome::Failed { t: ts, kind: "InvalidInput".into(), message: e.to_string() };
+                    outcome = Outcome::Failed {
+                        t: ts,
+                        kind: "InvalidInput".into(),
+                        message: e.to_string(),
+                    };
                     break 'run;
                 }
             };
             if let Err(e) = ida.reinit(ts, &y, &yp) {
-                outcome = Outcome::Failed { t: ts, kind: ida_error_kind(&e), message: e.to_string() };
+                outcome = Outcome::Failed {
+                    t: ts,
+                    kind: ida_error_kind(&e),
+                    message: e.to_string(),
+                };
                 break 'run;
             }
         }
@@ -611,11 +743,23 @@ fn run_ida(spec: &RunSpec, dynamics: Box<dyn StrandDynamics>, rtol: f64, atol: f
     rec.out
 }
 
-fn run_fixed(spec: &RunSpec, mut dynamics: Box<dyn StrandDynamics>, h: f64, implicit: bool) -> Trajectory {
-    let mut rec = Recorder { model: &spec.model, per_segment: spec.per_segment, out: Trajectory::empty(Outcome::Finished) };
+fn run_fixed(
+    spec: &RunSpec,
+    mut dynamics: Box<dyn StrandDynamics>,
+    h: f64,
+    implicit: bool,
+) -> Trajectory {
+    let mut rec = Recorder {
+        model: &spec.model,
+        per_segment: spec.per_segment,
+        out: Trajectory::empty(Outcome::Finished),
+    };
     rec.out.solver = dynamics.name();
     if !(h.is_finite() && h > 0.0) {
-        rec.out.outcome = Outcome::Rejected { kind: "InvalidInput".into(), message: format!("step h = {h} s must be finite and > 0") };
+        rec.out.outcome = Outcome::Rejected {
+            kind: "InvalidInput".into(),
+            message: format!("step h = {h} s must be finite and > 0"),
+        };
         return rec.out;
     }
     let dofs = spec.model.dofs();
@@ -629,16 +773,27 @@ fn run_fixed(spec: &RunSpec, mut dynamics: Box<dyn StrandDynamics>, h: f64, impl
     };
     let mut y: Vec<f64> = spec.q0.iter().chain(&spec.v0).copied().collect();
     if y.iter().any(|x| !x.is_finite()) {
-        rec.out.outcome = Outcome::Rejected { kind: "InvalidInput".into(), message: "initial state has a non-finite entry".into() };
+        rec.out.outcome = Outcome::Rejected {
+            kind: "InvalidInput".into(),
+            message: "initial state has a non-finite entry".into(),
+        };
         return rec.out;
     }
     if let Err(e) = set_contact(dynamics.as_mut(), 0.0) {
-        rec.out.outcome = Outcome::Rejected { kind: "ContactUnsupported".into(), message: e.to_string() };
+        rec.out.outcome = Outcome::Rejected {
+            kind: "ContactUnsupported".into(),
+            message: e.to_string(),
+        };
         return rec.out;
     }
     let mut problem = StrandProblem::new(dynamics);
     let mut yp = problem.consistent_yp(&y);
-    let mut c = Counters { jacobian_evals: 1, linear_setups: 1, residual_evals: 1, ..Counters::default() };
+    let mut c = Counters {
+        jacobian_evals: 1,
+        linear_setups: 1,
+        residual_evals: 1,
+        ..Counters::default()
+    };
     if let Some(o) = rec.record(0.0, &y) {
         rec.out.outcome = o;
         return rec.out;
@@ -651,12 +806,19 @@ fn run_fixed(spec: &RunSpec, mut dynamics: Box<dyn StrandDynamics>, h: f64, impl
         for _ in 0..per_sample {
             let t = step as f64 * h;
             if step as i64 >= spec.step_budget {
-                outcome = Outcome::StepBudget { t, steps: step as i64 };
+                outcome = Outcome::StepBudget {
+                    t,
+                    steps: step as i64,
+                };
                 break 'samples;
             }
             if implicit {
                 if let Err(e) = set_contact(problem.dynamics.as_mut(), t + h) {
-                    outcome = Outcome::Failed { t, kind: "ContactUnsupported".into(), message: e.to_string() };
+                    outcome = Outcome::Failed {
+                        t,
+                        kind: "ContactUnsupported".into(),
+                        message: e.to_string(),
+                    };
                     break 'samples;
                 }
                 let trial: Vec<f64> = y.iter().zip(&yp).map(|(a, b)| a + h * b).collect();
@@ -667,7 +829,10 @@ fn run_fixed(spec: &RunSpec, mut dynamics: Box<dyn StrandDynamics>, h: f64, impl
                 c.linear_setups += 1;
                 let a = &jac * h;
                 let Some(d) = a.lu().solve(&DVector::from_column_slice(&res)) else {
-                    outcome = Outcome::BlewUp { t, why: "singular iteration matrix".into() };
+                    outcome = Outcome::BlewUp {
+                        t,
+                        why: "singular iteration matrix".into(),
+                    };
                     break 'samples;
                 };
                 for (p, dp) in yp.iter_mut().zip(d.iter()) {
@@ -678,7 +843,11 @@ fn run_fixed(spec: &RunSpec, mut dynamics: Box<dyn StrandDynamics>, h: f64, impl
                 }
             } else {
                 if let Err(e) = set_contact(problem.dynamics.as_mut(), t) {
-                    outcome = Outcome::Failed { t, kind: "ContactUnsupported".into(), message: e.to_string() };
+                    outcome = Outcome::Failed {
+                        t,
+                        kind: "ContactUnsupported".into(),
+                        message: e.to_string(),
+                    };
                     break 'samples;
                 }
                 // v' = M^+ f(q, v): the pseudo-inverse of the consistent start.
@@ -701,7 +870,10 @@ fn run_fixed(spec: &RunSpec, mut dynamics: Box<dyn StrandDynamics>, h: f64, impl
                 } else {
                     "non-finite state".into()
                 };
-                outcome = Outcome::BlewUp { t: step as f64 * h, why };
+                outcome = Outcome::BlewUp {
+                    t: step as f64 * h,
+                    why,
+                };
                 break 'samples;
             }
         }

@@ -15,15 +15,17 @@
 //!   discrete model, so `max_t E(t) - E(0) <= PASSIVE_SLACK * E_s`;
 //! - *conservative* (no damping, drag or contact): `max_t |E(t) - E(0)| <= tol * E_s`.
 
-use super::runner::{integrate, Counters, ContactScript, Method, Outcome, RunSpec, Trajectory};
+use super::runner::{integrate, ContactScript, Counters, Method, Outcome, RunSpec, Trajectory};
 use super::scenes::tilted_strand;
 use super::table::{ms, sci, Table};
-use super::{create_dir, preferred_equations, progress_bar, solver_error_kind, write_file, ReportError};
-use crate::solver::{solver_for_needs, SolverError, SolverKind};
+use super::{
+    create_dir, preferred_equations, progress_bar, solver_error_kind, write_file, ReportError,
+};
 use crate::dynamics::PointForce;
 use crate::model::{HairType, StrandModel};
-use crate::simulation::{StrandRun, Tolerances};
 use crate::scene::{rest_curvature, RestShape};
+use crate::simulation::{StrandRun, Tolerances};
+use crate::solver::{solver_for_needs, SolverError, SolverKind};
 use nalgebra::Vector3;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
@@ -66,7 +68,10 @@ pub enum Expect {
 impl std::fmt::Display for Expect {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Expect::FinishPassive => write!(f, "finishes, no NaN, energy never rises by more than {PASSIVE_SLACK:e} E_s"),
+            Expect::FinishPassive => write!(
+                f,
+                "finishes, no NaN, energy never rises by more than {PASSIVE_SLACK:e} E_s"
+            ),
             Expect::FinishConserved(t) => write!(f, "finishes, no NaN, |E(t) - E(0)| <= {t:e} E_s"),
             Expect::FinishForced => write!(f, "finishes, no NaN (the contact does work)"),
             Expect::Typed(kinds) => write!(f, "stops with a typed outcome: {}", kinds.join(" or ")),
@@ -162,13 +167,34 @@ pub struct Report {
 
 /// A run on the equations users get by default: the generated solver when one covers the
 /// model (with the contact term, so that a case may add a contact), else the hand-written one.
-fn run_spec(model: StrandModel, q0: Vec<f64>, v0: Vec<f64>, duration: f64, samples: usize, budget: i64) -> RunSpec {
+fn run_spec(
+    model: StrandModel,
+    q0: Vec<f64>,
+    v0: Vec<f64>,
+    duration: f64,
+    samples: usize,
+    budget: i64,
+) -> RunSpec {
     let equations = preferred_equations(&model, true);
-    RunSpec { model, q0, v0, duration, samples, contact: None, equations, step_budget: budget, per_segment: 4 }
+    RunSpec {
+        model,
+        q0,
+        v0,
+        duration,
+        samples,
+        contact: None,
+        equations,
+        step_budget: budget,
+        per_segment: 4,
+    }
 }
 
 fn ida() -> Method {
-    Method::Ida { rtol: CASE_RTOL, atol: CASE_RTOL, analytic_jacobian: true }
+    Method::Ida {
+        rtol: CASE_RTOL,
+        atol: CASE_RTOL,
+        analytic_jacobian: true,
+    }
 }
 
 /// A run of the tilted hanging strand `model` released straight, for `full` s (`short` s
@@ -176,7 +202,11 @@ fn ida() -> Method {
 fn released(model: StrandModel, quick: bool, full: f64, short: f64) -> Setup {
     let dofs = model.dofs();
     let (t, samples) = if quick { (short, 10) } else { (full, 50) };
-    Setup::Run { spec: run_spec(model, vec![0.0; dofs], vec![0.0; dofs], t, samples, 200_000), method: ida(), extra: None }
+    Setup::Run {
+        spec: run_spec(model, vec![0.0; dofs], vec![0.0; dofs], t, samples, 200_000),
+        method: ida(),
+        extra: None,
+    }
 }
 
 /// Rest twist (rad/m) of the twist-relaxation cases.
@@ -193,9 +223,17 @@ fn twisting(gamma: f64, rho_i: f64, bend: f64, consistent: bool, quick: bool) ->
     for q in 0..n {
         m.rest[2 * q] = TWIST;
     }
-    let q0: Vec<f64> = (0..2 * n).map(|i| if i % 2 == 1 { bend } else { 0.0 }).collect();
-    let rate = if consistent && gamma > 0.0 { m.gj * TWIST / gamma } else { 0.0 };
-    let v0: Vec<f64> = (0..2 * n).map(|i| if i % 2 == 0 { rate } else { 0.0 }).collect();
+    let q0: Vec<f64> = (0..2 * n)
+        .map(|i| if i % 2 == 1 { bend } else { 0.0 })
+        .collect();
+    let rate = if consistent && gamma > 0.0 {
+        m.gj * TWIST / gamma
+    } else {
+        0.0
+    };
+    let v0: Vec<f64> = (0..2 * n)
+        .map(|i| if i % 2 == 0 { rate } else { 0.0 })
+        .collect();
     let (t, samples) = if quick { (0.01, 10) } else { (0.05, 50) };
     run_spec(m, q0, v0, t, samples, 200_000)
 }
@@ -212,7 +250,10 @@ fn twist_relaxation(spec: &RunSpec, run: &Trajectory) -> Result<String, String> 
             worst = worst.max((y[2 * q] - exact).abs());
         }
     }
-    let text = format!("twist vs exact relaxation (time constant {:.2e} s): max error {worst:.2e} rad/m", m.gamma / m.gj);
+    let text = format!(
+        "twist vs exact relaxation (time constant {:.2e} s): max error {worst:.2e} rad/m",
+        m.gamma / m.gj
+    );
     if worst <= 1e-4 * TWIST {
         Ok(text)
     } else {
@@ -223,9 +264,23 @@ fn twist_relaxation(spec: &RunSpec, run: &Trajectory) -> Result<String, String> 
 /// Tip drift of a strand at equilibrium: below 1e-9 m (a millionth of the hair's diameter)
 /// over the whole run, and IDA's steps grow (fewer than 2000 steps for 1e4 s).
 fn at_rest(_spec: &RunSpec, run: &Trajectory) -> Result<String, String> {
-    let tip0 = run.points.first().and_then(|p| p.last()).copied().unwrap_or_default();
-    let drift = run.points.iter().filter_map(|p| p.last()).map(|p| (p - tip0).norm()).fold(0.0, f64::max);
-    let text = format!("tip drift {drift:.2e} m over {:.0} s in {} steps", run.times.last().unwrap_or(&0.0), run.counters.steps);
+    let tip0 = run
+        .points
+        .first()
+        .and_then(|p| p.last())
+        .copied()
+        .unwrap_or_default();
+    let drift = run
+        .points
+        .iter()
+        .filter_map(|p| p.last())
+        .map(|p| (p - tip0).norm())
+        .fold(0.0, f64::max);
+    let text = format!(
+        "tip drift {drift:.2e} m over {:.0} s in {} steps",
+        run.times.last().unwrap_or(&0.0),
+        run.counters.steps
+    );
     if drift <= 1e-9 && run.counters.steps < 2000 {
         Ok(text)
     } else {
@@ -245,12 +300,17 @@ fn ida_kind(e: &crate::ida::IdaError) -> (String, String) {
 fn fresh_run(tol: Tolerances) -> Result<StrandRun, (String, String)> {
     let m = tilted_strand(4);
     let q0 = vec![0.0; m.dofs()];
-    let d = solver_for_needs(&m, preferred_equations(&m, true), true).map_err(|e| (solver_error_kind(&e).to_string(), e.to_string()))?;
+    let d = solver_for_needs(&m, preferred_equations(&m, true), true)
+        .map_err(|e| (solver_error_kind(&e).to_string(), e.to_string()))?;
     StrandRun::new(d, &q0, tol).map_err(|e| ida_kind(&e))
 }
 
 fn tol() -> Tolerances {
-    Tolerances { rtol: CASE_RTOL, atol: CASE_RTOL, analytic_jacobian: true }
+    Tolerances {
+        rtol: CASE_RTOL,
+        atol: CASE_RTOL,
+        analytic_jacobian: true,
+    }
 }
 
 /// Every case, in report order.
@@ -599,12 +659,19 @@ pub fn case_names() -> Vec<&'static str> {
 }
 
 fn panic_text(p: Box<dyn std::any::Any + Send>) -> String {
-    p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_else(|| "panic".into())
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "panic".into())
 }
 
 /// Energy scale `E_s` (J) of a run, see the module documentation.
 pub fn energy_scale(model: &StrandModel, run: &Trajectory) -> f64 {
-    let dynamic = run.energies.iter().map(|e| e.kinetic + e.elastic).fold(0.0, f64::max);
+    let dynamic = run
+        .energies
+        .iter()
+        .map(|e| e.kinetic + e.elastic)
+        .fold(0.0, f64::max);
     // Never zero (a strand without gravity that does not move): the ratios stay finite.
     (dynamic + model.rho_a * model.gravity.norm() * model.length().powi(2)).max(f64::MIN_POSITIVE)
 }
@@ -641,9 +708,15 @@ pub fn run_case(case: &Case, quick: bool) -> CaseResult {
     };
     let start = std::time::Instant::now();
     let result = catch_unwind(AssertUnwindSafe(|| match (case.build)(quick) {
-        Setup::Run { spec, method, extra } => {
+        Setup::Run {
+            spec,
+            method,
+            extra,
+        } => {
             let run = integrate(&spec, method);
-            let note = (run.outcome.finished()).then(|| extra.map(|f| f(&spec, &run))).flatten();
+            let note = (run.outcome.finished())
+                .then(|| extra.map(|f| f(&spec, &run)))
+                .flatten();
             Ok((Some((spec, run)), note, None))
         }
         Setup::Request(f) => Ok((None, None, Some(f()))),
@@ -679,11 +752,15 @@ pub fn run_case(case: &Case, quick: bool) -> CaseResult {
                     let rel_change = r.max_energy_change / r.energy_scale;
                     match case.expect {
                         Expect::FinishPassive => {
-                            r.notes.push(format!("largest energy gain {rel_gain:.2e} E_s (bound {PASSIVE_SLACK:e})"));
+                            r.notes.push(format!(
+                                "largest energy gain {rel_gain:.2e} E_s (bound {PASSIVE_SLACK:e})"
+                            ));
                             ok &= rel_gain <= PASSIVE_SLACK;
                         }
                         Expect::FinishConserved(t) => {
-                            r.notes.push(format!("largest energy change {rel_change:.2e} E_s (bound {t:e})"));
+                            r.notes.push(format!(
+                                "largest energy change {rel_change:.2e} E_s (bound {t:e})"
+                            ));
                             ok &= rel_change <= t;
                         }
                         _ => {}
@@ -730,7 +807,10 @@ pub fn run_case(case: &Case, quick: bool) -> CaseResult {
 
 /// Runs the case called `name` (None if there is no such case).
 pub fn run_named(name: &str, quick: bool) -> Option<CaseResult> {
-    cases().iter().find(|c| c.name == name).map(|c| run_case(c, quick))
+    cases()
+        .iter()
+        .find(|c| c.name == name)
+        .map(|c| run_case(c, quick))
 }
 
 /// Runs the suite.
@@ -742,9 +822,15 @@ pub fn stability(config: &Config) -> Result<Report, ReportError> {
             return Err(ReportError::UnknownCase(n.clone(), names.join(", ")));
         }
     }
-    let chosen: Vec<&Case> = all.iter().filter(|c| config.cases.is_empty() || config.cases.iter().any(|n| n == c.name)).collect();
+    let chosen: Vec<&Case> = all
+        .iter()
+        .filter(|c| config.cases.is_empty() || config.cases.iter().any(|n| n == c.name))
+        .collect();
     let bar = progress_bar(chosen.len() as u64, config.progress);
-    let mut report = Report { quick: config.quick, cases: Vec::new() };
+    let mut report = Report {
+        quick: config.quick,
+        cases: Vec::new(),
+    };
     for case in chosen {
         bar.set_message(case.name);
         report.cases.push(run_case(case, config.quick));
@@ -763,12 +849,48 @@ impl Report {
     /// The table (CSV columns; the Markdown shows a subset).
     pub fn table(&self, markdown: bool) -> Table {
         let mut t = if markdown {
-            Table::new(&["case", "result", "outcome", "equations", "steps", "res evals", "Jac evals", "err test fails", "conv fails", "t reached (s)", "max abs(dE) (J)", "max dE / E_s", "NaN", "wall (ms)", "checks"])
+            Table::new(&[
+                "case",
+                "result",
+                "outcome",
+                "equations",
+                "steps",
+                "res evals",
+                "Jac evals",
+                "err test fails",
+                "conv fails",
+                "t reached (s)",
+                "max abs(dE) (J)",
+                "max dE / E_s",
+                "NaN",
+                "wall (ms)",
+                "checks",
+            ])
         } else {
             Table::new(&[
-                "case", "group", "passed", "outcome_label", "kind", "outcome", "expected", "checked", "equations", "steps", "residual_evals",
-                "jacobian_evals", "linear_setups", "error_test_fails", "nonlinear_conv_fails", "t_reached_s", "duration_s",
-                "max_energy_change_J", "max_energy_gain_J", "energy_scale_J", "nan_seen", "wall_s", "notes",
+                "case",
+                "group",
+                "passed",
+                "outcome_label",
+                "kind",
+                "outcome",
+                "expected",
+                "checked",
+                "equations",
+                "steps",
+                "residual_evals",
+                "jacobian_evals",
+                "linear_setups",
+                "error_test_fails",
+                "nonlinear_conv_fails",
+                "t_reached_s",
+                "duration_s",
+                "max_energy_change_J",
+                "max_energy_gain_J",
+                "energy_scale_J",
+                "nan_seen",
+                "wall_s",
+                "notes",
             ])
         };
         for c in &self.cases {
@@ -777,18 +899,38 @@ impl Report {
             if markdown {
                 t.push(vec![
                     format!("`{}`", c.name),
-                    if c.passed { "pass".into() } else { "**FAIL**".into() },
+                    if c.passed {
+                        "pass".into()
+                    } else {
+                        "**FAIL**".into()
+                    },
                     c.outcome.clone(),
-                    if c.solver.is_empty() { "-".into() } else { c.solver.clone() },
+                    if c.solver.is_empty() {
+                        "-".into()
+                    } else {
+                        c.solver.clone()
+                    },
                     k.steps.to_string(),
                     k.residual_evals.to_string(),
                     k.jacobian_evals.to_string(),
                     k.error_test_fails.to_string(),
                     k.nonlinear_conv_fails.to_string(),
-                    if c.duration > 0.0 { format!("{:.3e} / {:.3e}", c.t_reached, c.duration) } else { "-".into() },
-                    if c.energy_scale > 0.0 { sci(Some(c.max_energy_change)) } else { "-".into() },
+                    if c.duration > 0.0 {
+                        format!("{:.3e} / {:.3e}", c.t_reached, c.duration)
+                    } else {
+                        "-".into()
+                    },
+                    if c.energy_scale > 0.0 {
+                        sci(Some(c.max_energy_change))
+                    } else {
+                        "-".into()
+                    },
                     sci(rel),
-                    if c.nan_seen { "yes".into() } else { "no".into() },
+                    if c.nan_seen {
+                        "yes".into()
+                    } else {
+                        "no".into()
+                    },
                     ms(c.wall_s),
                     c.notes.join("; "),
                 ]);
@@ -827,8 +969,14 @@ impl Report {
     pub fn markdown(&self, command: &str) -> String {
         let passed = self.cases.iter().filter(|c| c.passed).count();
         let mut md = String::from("# Stability report\n\n");
-        md += &format!("Produced by `{command}`{}.\n\n", if self.quick { " (quick mode)" } else { "" });
-        md += &format!("{passed} of {} cases met their expected outcome.\n\n", self.cases.len());
+        md += &format!(
+            "Produced by `{command}`{}.\n\n",
+            if self.quick { " (quick mode)" } else { "" }
+        );
+        md += &format!(
+            "{passed} of {} cases met their expected outcome.\n\n",
+            self.cases.len()
+        );
         md += &format!(
             "IDA runs: the generated equations where a generated solver covers the model (else the hand-written ones; the `equations` column says which), analytic Jacobian, rtol = atol = {CASE_RTOL:e} unless the case says otherwise. \
              `E_s` = largest (kinetic + elastic) energy seen + rhoA |g| L^2. dE = E(t) - E(0) over the samples.\n\n"
@@ -836,7 +984,12 @@ impl Report {
         md += "## Cases\n\n";
         let mut t = Table::new(&["case", "group", "what is checked", "expected"]);
         for c in &self.cases {
-            t.push(vec![format!("`{}`", c.name), c.group.clone(), c.checked.clone(), c.expected.clone()]);
+            t.push(vec![
+                format!("`{}`", c.name),
+                c.group.clone(),
+                c.checked.clone(),
+                c.expected.clone(),
+            ]);
         }
         md += &t.markdown();
         md += "\n## Results\n\n";

@@ -12,7 +12,10 @@ pub struct Table {
 impl Table {
     /// A table with these column names.
     pub fn new(header: &[&str]) -> Self {
-        Table { header: header.iter().map(|s| s.to_string()).collect(), rows: Vec::new() }
+        Table {
+            header: header.iter().map(|s| s.to_string()).collect(),
+            rows: Vec::new(),
+        }
     }
 
     /// Appends a row.
@@ -23,10 +26,16 @@ impl Table {
     /// GitHub-flavoured Markdown (`|` in cells escaped).
     pub fn markdown(&self) -> String {
         let esc = |s: &String| s.replace('|', "\\|");
-        let mut out = format!("| {} |\n", self.header.iter().map(esc).collect::<Vec<_>>().join(" | "));
+        let mut out = format!(
+            "| {} |\n",
+            self.header.iter().map(esc).collect::<Vec<_>>().join(" | ")
+        );
         out += &format!("|{}\n", "---|".repeat(self.header.len()));
         for r in &self.rows {
-            out += &format!("| {} |\n", r.iter().map(esc).collect::<Vec<_>>().join(" | "));
+            out += &format!(
+                "| {} |\n",
+                r.iter().map(esc).collect::<Vec<_>>().join(" | ")
+            );
         }
         out
     }

@@ -19,7 +19,9 @@
 //! (4 points per segment plus the tip). Counters are deterministic; wall times are not.
 
 use super::plot::{self, Curve, Panel};
-use super::runner::{error_norms, integrate, Counters, ErrorNorms, Method, Outcome, RunSpec, Trajectory};
+use super::runner::{
+    error_norms, integrate, Counters, ErrorNorms, Method, Outcome, RunSpec, Trajectory,
+};
 use super::scenes::{self, Scene, SCENES};
 use super::table::{median, ms, raw, sci, Table};
 use super::{create_dir, preferred_equations, progress_bar, write_file, ReportError};
@@ -133,7 +135,12 @@ impl Row {
     /// A label for plots and tables, e.g. `IDA handwritten analytic G4`.
     pub fn variant(&self) -> String {
         match self.scheme {
-            "ida" => format!("IDA {} {} G{}", self.equations, self.jacobian.unwrap_or("?"), self.quadrature),
+            "ida" => format!(
+                "IDA {} {} G{}",
+                self.equations,
+                self.jacobian.unwrap_or("?"),
+                self.quadrature
+            ),
             s => format!("{s} {} G{}", self.equations, self.quadrature),
         }
     }
@@ -211,7 +218,11 @@ fn spec(scene: &Scene, quadrature: usize, equations: SolverKind) -> RunSpec {
 }
 
 fn ida(rtol: f64, analytic: bool) -> Method {
-    Method::Ida { rtol, atol: rtol, analytic_jacobian: analytic }
+    Method::Ida {
+        rtol,
+        atol: rtol,
+        analytic_jacobian: analytic,
+    }
 }
 
 /// Runs longer than this (s) are timed once: their timing noise is small anyway.
@@ -219,7 +230,12 @@ pub const RETIME_BELOW_S: f64 = 20.0;
 
 /// Runs `repeats` times (only once if the first run does not finish or takes longer than
 /// [`RETIME_BELOW_S`]).
-fn timed(spec: &RunSpec, method: Method, repeats: usize, bar: &indicatif::ProgressBar) -> (Trajectory, Vec<f64>, bool) {
+fn timed(
+    spec: &RunSpec,
+    method: Method,
+    repeats: usize,
+    bar: &indicatif::ProgressBar,
+) -> (Trajectory, Vec<f64>, bool) {
     let first = integrate(spec, method);
     bar.inc(1);
     let mut walls = vec![first.wall_s];
@@ -246,15 +262,26 @@ pub fn work_precision(config: &Config) -> Result<Report, ReportError> {
     };
     let mut list = Vec::new();
     for n in &names {
-        list.push(scenes::scene(n, config.quick).ok_or_else(|| ReportError::UnknownScene(n.clone(), SCENES.join(", ")))?);
+        list.push(
+            scenes::scene(n, config.quick)
+                .ok_or_else(|| ReportError::UnknownScene(n.clone(), SCENES.join(", ")))?,
+        );
     }
     let repeats = config.repeats.max(1);
     let rtols = tolerances(config.quick);
     let steps = fixed_steps(config.quick);
     // Runs per scene: 3 references + (4 solver variants + 3 extra quadratures) x tolerances + 2 schemes x steps.
-    let per_scene = 3 + (4 + QUADRATURES.len() - 1) * rtols.len() * repeats + 2 * steps.len() * repeats;
+    let per_scene =
+        3 + (4 + QUADRATURES.len() - 1) * rtols.len() * repeats + 2 * steps.len() * repeats;
     let bar = progress_bar((per_scene * list.len()) as u64, config.progress);
-    let mut report = Report { quick: config.quick, repeats, scenes: Vec::new(), references: Vec::new(), rows: Vec::new(), warnings: Vec::new() };
+    let mut report = Report {
+        quick: config.quick,
+        repeats,
+        scenes: Vec::new(),
+        references: Vec::new(),
+        rows: Vec::new(),
+        warnings: Vec::new(),
+    };
     for scene in &list {
         run_scene(scene, repeats, &rtols, &steps, &bar, &mut report)?;
     }
@@ -262,14 +289,28 @@ pub fn work_precision(config: &Config) -> Result<Report, ReportError> {
     Ok(report)
 }
 
-fn reference(scene: &Scene, quadrature: usize, rtol: f64, bar: &indicatif::ProgressBar) -> Result<Trajectory, ReportError> {
-    bar.set_message(format!("{}: reference G{quadrature} rtol {rtol:e}", scene.name));
-    let r = integrate(&spec(scene, quadrature, SolverKind::Handwritten), ida(rtol, true));
+fn reference(
+    scene: &Scene,
+    quadrature: usize,
+    rtol: f64,
+    bar: &indicatif::ProgressBar,
+) -> Result<Trajectory, ReportError> {
+    bar.set_message(format!(
+        "{}: reference G{quadrature} rtol {rtol:e}",
+        scene.name
+    ));
+    let r = integrate(
+        &spec(scene, quadrature, SolverKind::Handwritten),
+        ida(rtol, true),
+    );
     bar.inc(1);
     if r.outcome.finished() {
         Ok(r)
     } else {
-        Err(ReportError::Reference { scene: scene.name.into(), why: format!("G{quadrature} rtol {rtol:e}: {}", r.outcome) })
+        Err(ReportError::Reference {
+            scene: scene.name.into(),
+            why: format!("G{quadrature} rtol {rtol:e}: {}", r.outcome),
+        })
     }
 }
 
@@ -316,7 +357,18 @@ fn run_scene(
     });
     let ref4_label = format!("G{g4} rtol {REFERENCE_RTOL:e}");
     let ref8_label = format!("G{HIGH_QUADRATURE} rtol {REFERENCE_RTOL:e}");
-    let row = |family, scheme, equations, jacobian, quadrature, rtol, h, traj: &Trajectory, walls: &[f64], det, reference: &Trajectory, label: &str| Row {
+    let row = |family,
+               scheme,
+               equations,
+               jacobian,
+               quadrature,
+               rtol,
+               h,
+               traj: &Trajectory,
+               walls: &[f64],
+               det,
+               reference: &Trajectory,
+               label: &str| Row {
         scene: scene.name.into(),
         family,
         scheme,
@@ -350,28 +402,69 @@ fn run_scene(
         deterministic: true,
         errors: None,
         reference: String::new(),
-        outcome: Outcome::Rejected { kind: "Unavailable".into(), message: e.to_string() },
+        outcome: Outcome::Rejected {
+            kind: "Unavailable".into(),
+            message: e.to_string(),
+        },
     };
     // Solver and Jacobian variants at the scene's quadrature.
     for equations in [SolverKind::Generated, SolverKind::Handwritten] {
         let available = solver_for_needs(&scene.model, equations, contact);
         if let Err(e) = &available {
-            report.warnings.push(format!("{}: {equations} equations unavailable: {e}", scene.name));
+            report.warnings.push(format!(
+                "{}: {equations} equations unavailable: {e}",
+                scene.name
+            ));
         }
         for (jacobian, analytic) in [("analytic", true), ("dq", false)] {
             if let Err(e) = &available {
-                report.rows.push(unavailable(Family::Solver, equations, Some(jacobian), g4, e));
+                report.rows.push(unavailable(
+                    Family::Solver,
+                    equations,
+                    Some(jacobian),
+                    g4,
+                    e,
+                ));
                 bar.inc((rtols.len() * repeats) as u64);
                 continue;
             }
             for &rtol in rtols {
-                bar.set_message(format!("{}: IDA {equations} {jacobian} rtol {rtol:e}", scene.name));
+                bar.set_message(format!(
+                    "{}: IDA {equations} {jacobian} rtol {rtol:e}",
+                    scene.name
+                ));
                 let s = spec(scene, g4, equations);
                 let (traj, walls, det) = timed(&s, ida(rtol, analytic), repeats, bar);
-                report.rows.push(row(Family::Solver, "ida", equations, Some(jacobian), g4, Some(rtol), None, &traj, &walls, det, &reference4, &ref4_label));
+                report.rows.push(row(
+                    Family::Solver,
+                    "ida",
+                    equations,
+                    Some(jacobian),
+                    g4,
+                    Some(rtol),
+                    None,
+                    &traj,
+                    &walls,
+                    det,
+                    &reference4,
+                    &ref4_label,
+                ));
                 if equations == SolverKind::Handwritten && analytic {
                     // The same run judged against the high-quadrature reference.
-                    report.rows.push(row(Family::Quadrature, "ida", equations, Some(jacobian), g4, Some(rtol), None, &traj, &walls, det, &reference8, &ref8_label));
+                    report.rows.push(row(
+                        Family::Quadrature,
+                        "ida",
+                        equations,
+                        Some(jacobian),
+                        g4,
+                        Some(rtol),
+                        None,
+                        &traj,
+                        &walls,
+                        det,
+                        &reference8,
+                        &ref8_label,
+                    ));
                 }
             }
         }
@@ -379,20 +472,52 @@ fn run_scene(
     // Other quadrature orders (hand-written equations serve every order).
     for &g in QUADRATURES.iter().filter(|&&g| g != g4) {
         for &rtol in rtols {
-            bar.set_message(format!("{}: IDA handwritten G{g} rtol {rtol:e}", scene.name));
+            bar.set_message(format!(
+                "{}: IDA handwritten G{g} rtol {rtol:e}",
+                scene.name
+            ));
             let s = spec(scene, g, SolverKind::Handwritten);
             let (traj, walls, det) = timed(&s, ida(rtol, true), repeats, bar);
-            report.rows.push(row(Family::Quadrature, "ida", SolverKind::Handwritten, Some("analytic"), g, Some(rtol), None, &traj, &walls, det, &reference8, &ref8_label));
+            report.rows.push(row(
+                Family::Quadrature,
+                "ida",
+                SolverKind::Handwritten,
+                Some("analytic"),
+                g,
+                Some(rtol),
+                None,
+                &traj,
+                &walls,
+                det,
+                &reference8,
+                &ref8_label,
+            ));
         }
     }
     // Fixed-step schemes.
     let equations = preferred_equations(&scene.model, contact);
     for &h in steps {
-        for method in [Method::SymplecticEuler { h }, Method::LinearlyImplicitEuler { h }] {
+        for method in [
+            Method::SymplecticEuler { h },
+            Method::LinearlyImplicitEuler { h },
+        ] {
             bar.set_message(format!("{}: {} h {h:e}", scene.name, method.scheme()));
             let s = spec(scene, g4, equations);
             let (traj, walls, det) = timed(&s, method, repeats, bar);
-            report.rows.push(row(Family::FixedStep, method.scheme(), equations, None, g4, None, traj.fixed_step, &traj, &walls, det, &reference4, &ref4_label));
+            report.rows.push(row(
+                Family::FixedStep,
+                method.scheme(),
+                equations,
+                None,
+                g4,
+                None,
+                traj.fixed_step,
+                &traj,
+                &walls,
+                det,
+                &reference4,
+                &ref4_label,
+            ));
         }
     }
     Ok(())
@@ -401,16 +526,40 @@ fn run_scene(
 impl Report {
     /// The rows of one scene and family.
     pub fn rows_of(&self, scene: &str, family: Family) -> Vec<&Row> {
-        self.rows.iter().filter(|r| r.scene == scene && r.family == family).collect()
+        self.rows
+            .iter()
+            .filter(|r| r.scene == scene && r.family == family)
+            .collect()
     }
 
     /// All rows as a CSV table.
     pub fn csv(&self) -> Table {
         let mut t = Table::new(&[
-            "scene", "family", "scheme", "equations", "jacobian", "quadrature", "rtol", "atol", "h_s", "reference",
-            "wall_median_s", "wall_min_s", "repeats", "steps", "residual_evals", "jacobian_residual_evals",
-            "jacobian_evals", "linear_setups", "error_test_fails", "nonlinear_conv_fails", "err_final_max_m",
-            "err_series_max_m", "err_series_rms_m", "deterministic", "outcome",
+            "scene",
+            "family",
+            "scheme",
+            "equations",
+            "jacobian",
+            "quadrature",
+            "rtol",
+            "atol",
+            "h_s",
+            "reference",
+            "wall_median_s",
+            "wall_min_s",
+            "repeats",
+            "steps",
+            "residual_evals",
+            "jacobian_residual_evals",
+            "jacobian_evals",
+            "linear_setups",
+            "error_test_fails",
+            "nonlinear_conv_fails",
+            "err_final_max_m",
+            "err_series_max_m",
+            "err_series_rms_m",
+            "deterministic",
+            "outcome",
         ]);
         for r in &self.rows {
             let c = &r.counters;
@@ -447,8 +596,16 @@ impl Report {
 
     fn reference_table(&self) -> Table {
         let mut t = Table::new(&[
-            "scene", "reference", "steps", "residual evals", "wall (ms)", "check", "check steps",
-            "difference final (m)", "difference series max (m)", "difference series RMS (m)",
+            "scene",
+            "reference",
+            "steps",
+            "residual evals",
+            "wall (ms)",
+            "check",
+            "check steps",
+            "difference final (m)",
+            "difference series max (m)",
+            "difference series RMS (m)",
         ]);
         for r in &self.references {
             t.push(vec![
@@ -457,8 +614,12 @@ impl Report {
                 r.counters.steps.to_string(),
                 r.counters.residual_evals.to_string(),
                 ms(r.wall_s),
-                r.check_rtol.map(|c| format!("rtol {c:e}")).unwrap_or_else(|| "-".into()),
-                r.check_counters.map(|c| c.steps.to_string()).unwrap_or_else(|| "-".into()),
+                r.check_rtol
+                    .map(|c| format!("rtol {c:e}"))
+                    .unwrap_or_else(|| "-".into()),
+                r.check_counters
+                    .map(|c| c.steps.to_string())
+                    .unwrap_or_else(|| "-".into()),
                 sci(r.difference.map(|d| d.final_max)),
                 sci(r.difference.map(|d| d.series_max)),
                 sci(r.difference.map(|d| d.series_rms)),
@@ -469,8 +630,17 @@ impl Report {
 
     fn family_table(rows: &[&Row]) -> Table {
         let mut t = Table::new(&[
-            "variant", "rtol / h", "wall (ms)", "steps", "res evals", "DQ res evals", "Jac evals",
-            "err final (m)", "err series max (m)", "err series RMS (m)", "outcome",
+            "variant",
+            "rtol / h",
+            "wall (ms)",
+            "steps",
+            "res evals",
+            "DQ res evals",
+            "Jac evals",
+            "err final (m)",
+            "err series max (m)",
+            "err series RMS (m)",
+            "outcome",
         ]);
         for r in rows {
             let c = &r.counters;
@@ -486,7 +656,11 @@ impl Report {
             t.push(vec![
                 r.variant(),
                 setting,
-                if r.wall_median_s.is_finite() { ms(r.wall_median_s) } else { "-".into() },
+                if r.wall_median_s.is_finite() {
+                    ms(r.wall_median_s)
+                } else {
+                    "-".into()
+                },
                 c.steps.to_string(),
                 c.residual_evals.to_string(),
                 c.jacobian_residual_evals.to_string(),
@@ -502,20 +676,47 @@ impl Report {
 
     /// For each scene and error level, the fastest run whose time-series error is below it.
     pub fn fastest_table(&self) -> Table {
-        let mut t = Table::new(&["scene", "series error <= (m)", "fastest run", "wall (ms)", "fastest IDA handwritten analytic G4", "symplectic Euler 1 ms"]);
+        let mut t = Table::new(&[
+            "scene",
+            "series error <= (m)",
+            "fastest run",
+            "wall (ms)",
+            "fastest IDA handwritten analytic G4",
+            "symplectic Euler 1 ms",
+        ]);
         for s in &self.scenes {
             for level in [1e-3, 1e-5, 1e-7, 1e-9] {
-                let ok = |r: &&Row| r.errors.is_some_and(|e| e.series_max <= level) && r.family != Family::Quadrature;
-                let rows: Vec<&Row> = self.rows.iter().filter(|r| r.scene == s.name).filter(ok).collect();
-                let best = rows.iter().min_by(|a, b| a.wall_median_s.total_cmp(&b.wall_median_s));
+                let ok = |r: &&Row| {
+                    r.errors.is_some_and(|e| e.series_max <= level)
+                        && r.family != Family::Quadrature
+                };
+                let rows: Vec<&Row> = self
+                    .rows
+                    .iter()
+                    .filter(|r| r.scene == s.name)
+                    .filter(ok)
+                    .collect();
+                let best = rows
+                    .iter()
+                    .min_by(|a, b| a.wall_median_s.total_cmp(&b.wall_median_s));
                 let hw = rows
                     .iter()
-                    .filter(|r| r.scheme == "ida" && r.equations == SolverKind::Handwritten && r.jacobian == Some("analytic"))
+                    .filter(|r| {
+                        r.scheme == "ida"
+                            && r.equations == SolverKind::Handwritten
+                            && r.jacobian == Some("analytic")
+                    })
                     .min_by(|a, b| a.wall_median_s.total_cmp(&b.wall_median_s));
-                let se = self.rows.iter().find(|r| r.scene == s.name && r.scheme == "symplectic-euler" && r.h.is_some_and(|h| (h - 1e-3).abs() < 1e-12));
+                let se = self.rows.iter().find(|r| {
+                    r.scene == s.name
+                        && r.scheme == "symplectic-euler"
+                        && r.h.is_some_and(|h| (h - 1e-3).abs() < 1e-12)
+                });
                 let se_text = match se {
                     Some(r) => match r.errors {
-                        Some(e) => format!("error {:.2e} m in {} ms", e.series_max, ms(r.wall_median_s)),
+                        Some(e) => {
+                            format!("error {:.2e} m in {} ms", e.series_max, ms(r.wall_median_s))
+                        }
                         None => r.outcome.label().into(),
                     },
                     None => "-".into(),
@@ -523,9 +724,27 @@ impl Report {
                 t.push(vec![
                     s.name.clone(),
                     format!("{level:.0e}"),
-                    best.map(|r| format!("{} {}", r.variant(), r.rtol.map(|x| format!("rtol {x:.0e}")).or(r.h.map(|h| format!("h {h:.0e} s"))).unwrap_or_default())).unwrap_or_else(|| "none".into()),
-                    best.map(|r| ms(r.wall_median_s)).unwrap_or_else(|| "-".into()),
-                    hw.map(|r| format!("rtol {:.0e}: {} ms", r.rtol.unwrap_or(f64::NAN), ms(r.wall_median_s))).unwrap_or_else(|| "-".into()),
+                    best.map(|r| {
+                        format!(
+                            "{} {}",
+                            r.variant(),
+                            r.rtol
+                                .map(|x| format!("rtol {x:.0e}"))
+                                .or(r.h.map(|h| format!("h {h:.0e} s")))
+                                .unwrap_or_default()
+                        )
+                    })
+                    .unwrap_or_else(|| "none".into()),
+                    best.map(|r| ms(r.wall_median_s))
+                        .unwrap_or_else(|| "-".into()),
+                    hw.map(|r| {
+                        format!(
+                            "rtol {:.0e}: {} ms",
+                            r.rtol.unwrap_or(f64::NAN),
+                            ms(r.wall_median_s)
+                        )
+                    })
+                    .unwrap_or_else(|| "-".into()),
                     se_text,
                 ]);
             }
@@ -536,7 +755,10 @@ impl Report {
     /// The Markdown report.
     pub fn markdown(&self, command: &str) -> String {
         let mut md = String::from("# Work-precision report\n\n");
-        md += &format!("Produced by `{command}`{}.\n\n", if self.quick { " (quick mode)" } else { "" });
+        md += &format!(
+            "Produced by `{command}`{}.\n\n",
+            if self.quick { " (quick mode)" } else { "" }
+        );
         md += &format!(
             "Wall times are the median of {} run(s) on this machine (set-up and output sampling included); \
              counters are deterministic. Errors are distances (m) between the run's centreline and the \
@@ -549,7 +771,13 @@ impl Report {
         }
         md += "## Scenes\n\n";
         for s in &self.scenes {
-            md += &format!("- **{}**: {} (t = 0 .. {} s, {} samples)\n", s.name, s.description, s.duration, s.samples + 1);
+            md += &format!(
+                "- **{}**: {} (t = 0 .. {} s, {} samples)\n",
+                s.name,
+                s.description,
+                s.duration,
+                s.samples + 1
+            );
         }
         md += "\n## References\n\nHand-written equations, analytic Jacobian. The check run is tighter; \
                their difference bounds the reference's own error.\n\n";
@@ -582,7 +810,11 @@ impl Report {
                 if let Outcome::BlewUp { t, .. } = r.outcome {
                     // Nothing to plot: say so in the legend.
                     let h = r.h.map(|h| format!(" h {h:.0e} s")).unwrap_or_default();
-                    curves.push(Curve { label: format!("{}{h}: blew up at t = {t:.1e} s", r.variant()), points: Vec::new(), markers_only: true });
+                    curves.push(Curve {
+                        label: format!("{}{h}: blew up at t = {t:.1e} s", r.variant()),
+                        points: Vec::new(),
+                        markers_only: true,
+                    });
                     continue;
                 }
                 let Some(e) = r.errors else { continue };
@@ -601,10 +833,17 @@ impl Report {
                 let point = (r.wall_median_s, e.series_max);
                 match curves.iter_mut().find(|c| c.label == label) {
                     Some(c) => c.points.push(point),
-                    None => curves.push(Curve { label, points: vec![point], markers_only: r.scheme != "ida" }),
+                    None => curves.push(Curve {
+                        label,
+                        points: vec![point],
+                        markers_only: r.scheme != "ida",
+                    }),
                 }
             }
-            panels.push(Panel { title: format!("{} (N = {}, {} s)", s.name, s.segments, s.duration), curves });
+            panels.push(Panel {
+                title: format!("{} (N = {}, {} s)", s.name, s.segments, s.duration),
+                curves,
+            });
         }
         panels
     }
@@ -622,7 +861,10 @@ impl Report {
         let panels = self.panels();
         let mut notes = Vec::new();
         let svg = dir.join("work_precision.svg");
-        write_file(&svg, &plot::svg(&panels, "time-series error (m)", "wall time (s)"))?;
+        write_file(
+            &svg,
+            &plot::svg(&panels, "time-series error (m)", "wall time (s)"),
+        )?;
         files.push(svg);
         let png = dir.join("work_precision.png");
         let image = match plot::png(&png, &panels, "time-series error (m)", "wall time (s)") {
@@ -633,12 +875,16 @@ impl Report {
             Err(e) => {
                 // Do not leave a half-drawn image behind.
                 let _ = std::fs::remove_file(&png);
-                notes.push(format!("the PNG plot could not be drawn ({e}); the SVG has the same content"));
+                notes.push(format!(
+                    "the PNG plot could not be drawn ({e}); the SVG has the same content"
+                ));
                 "work_precision.svg"
             }
         };
         let mut md = self.markdown(command);
-        md += &format!("\n## Plot\n\n![error against wall time]({image})\n\n(also `work_precision.svg`)\n");
+        md += &format!(
+            "\n## Plot\n\n![error against wall time]({image})\n\n(also `work_precision.svg`)\n"
+        );
         for n in notes {
             md += &format!("\n> Note: {n}\n");
         }

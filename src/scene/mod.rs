@@ -117,7 +117,10 @@ pub struct EnvironmentSection {
 
 impl Default for EnvironmentSection {
     fn default() -> Self {
-        EnvironmentSection { gravity: default_gravity(), air_drag: default_drag() }
+        EnvironmentSection {
+            gravity: default_gravity(),
+            air_drag: default_drag(),
+        }
     }
 }
 fn default_gravity() -> Spanned<[f64; 3]> {
@@ -288,21 +291,29 @@ impl Scene {
     /// Reads and validates a scene file of at most [`MAX_SCENE_BYTES`].
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
         let name = path.display().to_string();
-        let io = |source| SceneError::Io { path: name.clone(), source };
+        let io = |source| SceneError::Io {
+            path: name.clone(),
+            source,
+        };
         let mut text = String::new();
         std::fs::File::open(path)
             .and_then(|f| f.take(MAX_SCENE_BYTES + 1).read_to_string(&mut text))
             .map_err(io)?;
         if text.len() as u64 > MAX_SCENE_BYTES {
-            return Err(SceneError::TooLarge { path: name, limit: MAX_SCENE_BYTES });
+            return Err(SceneError::TooLarge {
+                path: name,
+                limit: MAX_SCENE_BYTES,
+            });
         }
         Scene::parse(&text, &name)
     }
 
     /// Parses and validates scene text; `origin` names it in errors.
     pub fn parse(text: &str, origin: &str) -> Result<Scene, SceneError> {
-        let file: SceneFile = toml::from_str(text)
-            .map_err(|e| SceneError::Parse { origin: origin.into(), message: e.to_string() })?;
+        let file: SceneFile = toml::from_str(text).map_err(|e| SceneError::Parse {
+            origin: origin.into(),
+            message: e.to_string(),
+        })?;
         Checker { text, origin }.scene(&file)
     }
 }
@@ -334,11 +345,24 @@ impl Checker<'_> {
         if s.span().end == 0 {
             return 0;
         }
-        self.text[..start.min(self.text.len())].matches('\n').count() + 1
+        self.text[..start.min(self.text.len())]
+            .matches('\n')
+            .count()
+            + 1
     }
 
-    fn err<T>(&self, s: &Spanned<T>, field: impl Into<String>, why: impl Into<String>) -> SceneError {
-        SceneError::Invalid { origin: self.origin.into(), line: self.line(s), field: field.into(), why: why.into() }
+    fn err<T>(
+        &self,
+        s: &Spanned<T>,
+        field: impl Into<String>,
+        why: impl Into<String>,
+    ) -> SceneError {
+        SceneError::Invalid {
+            origin: self.origin.into(),
+            line: self.line(s),
+            field: field.into(),
+            why: why.into(),
+        }
     }
 
     /// A finite number, `> 0` when `positive`, else `>= 0`.
@@ -348,31 +372,74 @@ impl Checker<'_> {
         if ok {
             Ok(v)
         } else {
-            Err(self.err(s, field, format!("{} must be finite and {}", Num(v), if positive { "> 0" } else { ">= 0" })))
+            Err(self.err(
+                s,
+                field,
+                format!(
+                    "{} must be finite and {}",
+                    Num(v),
+                    if positive { "> 0" } else { ">= 0" }
+                ),
+            ))
         }
     }
 
     /// [`number`](Self::number), then at most `max` (`unit` and `why` explain the limit).
-    fn at_most(&self, s: &Spanned<f64>, field: &str, positive: bool, max: f64, unit: &str, why: &str) -> Result<f64, SceneError> {
+    fn at_most(
+        &self,
+        s: &Spanned<f64>,
+        field: &str,
+        positive: bool,
+        max: f64,
+        unit: &str,
+        why: &str,
+    ) -> Result<f64, SceneError> {
         let v = self.number(s, field, positive)?;
         if v > max {
-            return Err(self.err(s, field, format!("{}{unit} exceeds the limit of {}{unit}: {why}", Num(v), Num(max))));
+            return Err(self.err(
+                s,
+                field,
+                format!(
+                    "{}{unit} exceeds the limit of {}{unit}: {why}",
+                    Num(v),
+                    Num(max)
+                ),
+            ));
         }
         Ok(v)
     }
 
     /// A finite number in `[lo, hi]`.
-    fn in_range(&self, s: &Spanned<f64>, field: &str, (lo, hi): (f64, f64), unit: &str, why: &str) -> Result<f64, SceneError> {
+    fn in_range(
+        &self,
+        s: &Spanned<f64>,
+        field: &str,
+        (lo, hi): (f64, f64),
+        unit: &str,
+        why: &str,
+    ) -> Result<f64, SceneError> {
         let v = self.number(s, field, true)?;
         if !(lo..=hi).contains(&v) {
-            return Err(self.err(s, field, format!("{}{unit} lies outside [{lo:e}, {hi:e}]{unit}: {why}", Num(v))));
+            return Err(self.err(
+                s,
+                field,
+                format!(
+                    "{}{unit} lies outside [{lo:e}, {hi:e}]{unit}: {why}",
+                    Num(v)
+                ),
+            ));
         }
         Ok(v)
     }
 
     /// A finite vector; `nonzero` also asks for a length that can be normalised (its square
     /// a normal f64: neither zero, nor subnormal, nor overflowing).
-    fn vector(&self, s: &Spanned<[f64; 3]>, field: &str, nonzero: bool) -> Result<Vector3<f64>, SceneError> {
+    fn vector(
+        &self,
+        s: &Spanned<[f64; 3]>,
+        field: &str,
+        nonzero: bool,
+    ) -> Result<Vector3<f64>, SceneError> {
         let v = Vector3::from(*s.get_ref());
         if v.iter().any(|x| !x.is_finite()) {
             return Err(self.err(s, field, "components must be finite"));
@@ -381,23 +448,51 @@ impl Checker<'_> {
             return Err(self.err(s, field, "must not be the zero vector"));
         }
         if nonzero && !v.norm_squared().is_normal() {
-            return Err(self.err(s, field, format!("is too short or too long to normalise in f64 (largest component {:e})", v.amax())));
+            return Err(self.err(
+                s,
+                field,
+                format!(
+                    "is too short or too long to normalise in f64 (largest component {:e})",
+                    v.amax()
+                ),
+            ));
         }
         Ok(v)
     }
 
     /// A finite vector no longer than `max`.
-    fn bounded_vector(&self, s: &Spanned<[f64; 3]>, field: &str, max: f64, unit: &str, why: &str) -> Result<Vector3<f64>, SceneError> {
+    fn bounded_vector(
+        &self,
+        s: &Spanned<[f64; 3]>,
+        field: &str,
+        max: f64,
+        unit: &str,
+        why: &str,
+    ) -> Result<Vector3<f64>, SceneError> {
         let v = self.vector(s, field, false)?;
         if v.norm().is_nan() || v.norm() > max {
-            return Err(self.err(s, field, format!("length {:e}{unit} exceeds the limit of {max}{unit}: {why}", v.norm())));
+            return Err(self.err(
+                s,
+                field,
+                format!(
+                    "length {:e}{unit} exceeds the limit of {max}{unit}: {why}",
+                    v.norm()
+                ),
+            ));
         }
         Ok(v)
     }
 
     fn scene(&self, f: &SceneFile) -> Result<Scene, SceneError> {
         let sim = &f.simulation;
-        let duration = self.at_most(&sim.duration, "simulation.duration", true, MAX_DURATION, " s", "an hour of simulated motion")?;
+        let duration = self.at_most(
+            &sim.duration,
+            "simulation.duration",
+            true,
+            MAX_DURATION,
+            " s",
+            "an hour of simulated motion",
+        )?;
         let interval_field = "simulation.output_interval";
         let output_interval = self.number(&sim.output_interval, interval_field, true)?;
         if output_interval < MIN_OUTPUT_INTERVAL {
@@ -405,7 +500,11 @@ impl Checker<'_> {
             return Err(self.err(&sim.output_interval, interval_field, why));
         }
         if output_interval > duration {
-            return Err(self.err(&sim.output_interval, interval_field, "is longer than the duration"));
+            return Err(self.err(
+                &sim.output_interval,
+                interval_field,
+                "is longer than the duration",
+            ));
         }
         let frames = duration / output_interval;
         if frames > MAX_FRAMES {
@@ -423,10 +522,28 @@ impl Checker<'_> {
         let rtol = tolerance(&sim.rtol, "simulation.rtol")?;
         let atol = tolerance(&sim.atol, "simulation.atol")?;
         let env = &f.environment;
-        let gravity = self.bounded_vector(&env.gravity, "environment.gravity", MAX_GRAVITY, " m/s^2", "about 100 g, far beyond what hair on a head sees")?;
-        let nu = self.at_most(&env.air_drag, "environment.air_drag", false, MAX_AIR_DRAG, " N s/m^2", "hair in air has about 3e-5, in water 2e-3")?;
+        let gravity = self.bounded_vector(
+            &env.gravity,
+            "environment.gravity",
+            MAX_GRAVITY,
+            " m/s^2",
+            "about 100 g, far beyond what hair on a head sees",
+        )?;
+        let nu = self.at_most(
+            &env.air_drag,
+            "environment.air_drag",
+            false,
+            MAX_AIR_DRAG,
+            " N s/m^2",
+            "hair in air has about 3e-5, in water 2e-3",
+        )?;
         if f.strands.is_empty() {
-            return Err(SceneError::Invalid { origin: self.origin.into(), line: 0, field: "strand".into(), why: "a scene needs at least one [[strand]]".into() });
+            return Err(SceneError::Invalid {
+                origin: self.origin.into(),
+                line: 0,
+                field: "strand".into(),
+                why: "a scene needs at least one [[strand]]".into(),
+            });
         }
         let mut strands = Vec::new();
         let mut jacobian_bytes = 0usize;
@@ -434,7 +551,10 @@ impl Checker<'_> {
             let at = format!("strand[{i}]");
             let group = self.strand_group(s, &at, gravity, nu)?;
             if strands.len() + group.len() > MAX_STRANDS {
-                let why = format!("brings the scene to {} strands, more than the limit of {MAX_STRANDS}", strands.len() + group.len());
+                let why = format!(
+                    "brings the scene to {} strands, more than the limit of {MAX_STRANDS}",
+                    strands.len() + group.len()
+                );
                 return Err(self.err(&s.count, format!("{at}.count"), why));
             }
             // Bounded above by MAX_STRANDS * 2 * (4 * MAX_SEGMENTS)^2 * 8 bytes: no overflow.
@@ -451,18 +571,42 @@ impl Checker<'_> {
             }
             strands.extend(group);
         }
-        Ok(Scene { duration, output_interval, rtol, atol, strands })
+        Ok(Scene {
+            duration,
+            output_interval,
+            rtol,
+            atol,
+            strands,
+        })
     }
 
     /// Given segment lengths: one per segment, each finite and positive, summing to `length`
     /// (to 1e-9 relative: decimal input rounds, a real mismatch is far larger).
-    fn segment_lengths(&self, given: &Spanned<Vec<f64>>, n: usize, length: f64, field: &str) -> Result<Vec<f64>, SceneError> {
+    fn segment_lengths(
+        &self,
+        given: &Spanned<Vec<f64>>,
+        n: usize,
+        length: f64,
+        field: &str,
+    ) -> Result<Vec<f64>, SceneError> {
         let l = given.get_ref();
         if l.len() != n {
-            return Err(self.err(given, field, format!("has {} entries, segments = {n}", l.len())));
+            return Err(self.err(
+                given,
+                field,
+                format!("has {} entries, segments = {n}", l.len()),
+            ));
         }
-        if let Some((i, x)) = l.iter().enumerate().find(|(_, x)| !(x.is_finite() && **x > 0.0)) {
-            return Err(self.err(given, format!("{field}[{i}]"), format!("{} must be a positive length in m", Num(*x))));
+        if let Some((i, x)) = l
+            .iter()
+            .enumerate()
+            .find(|(_, x)| !(x.is_finite() && **x > 0.0))
+        {
+            return Err(self.err(
+                given,
+                format!("{field}[{i}]"),
+                format!("{} must be a positive length in m", Num(*x)),
+            ));
         }
         if let Some((i, x)) = l.iter().enumerate().find(|(_, x)| **x < MIN_SEGMENT_LENGTH) {
             let why = format!("{} m is shorter than the shortest segment, {MIN_SEGMENT_LENGTH} m (about a fibre's diameter)", Num(*x));
@@ -470,7 +614,11 @@ impl Checker<'_> {
         }
         let sum: f64 = l.iter().sum();
         if (sum - length).abs() > 1e-9 * length {
-            return Err(self.err(given, field, format!("sum to {} m, length = {} m", Num(sum), Num(length))));
+            return Err(self.err(
+                given,
+                field,
+                format!("sum to {} m, length = {} m", Num(sum), Num(length)),
+            ));
         }
         Ok(l.clone())
     }
@@ -483,12 +631,31 @@ impl Checker<'_> {
         nu: f64,
     ) -> Result<Vec<(StrandModel, Vec<f64>)>, SceneError> {
         let field = |name: &str| format!("{at}.{name}");
-        let hair = HairType::parse(s.hair.get_ref())
-            .ok_or_else(|| self.err(&s.hair, field("hair"), format!("unknown hair type {:?}; use H1, H2, GA1 or GC3", s.hair.get_ref())))?;
-        let length = self.at_most(&s.length, &field("length"), true, MAX_LENGTH, " m", "the longest human hair on record is 5.6 m")?;
+        let hair = HairType::parse(s.hair.get_ref()).ok_or_else(|| {
+            self.err(
+                &s.hair,
+                field("hair"),
+                format!(
+                    "unknown hair type {:?}; use H1, H2, GA1 or GC3",
+                    s.hair.get_ref()
+                ),
+            )
+        })?;
+        let length = self.at_most(
+            &s.length,
+            &field("length"),
+            true,
+            MAX_LENGTH,
+            " m",
+            "the longest human hair on record is 5.6 m",
+        )?;
         let n = *s.segments.get_ref();
         if n == 0 || n > MAX_SEGMENTS {
-            return Err(self.err(&s.segments, field("segments"), format!("{n} must be between 1 and {MAX_SEGMENTS}")));
+            return Err(self.err(
+                &s.segments,
+                field("segments"),
+                format!("{n} must be between 1 and {MAX_SEGMENTS}"),
+            ));
         }
         if s.lengths.is_none() && length / (n as f64) < MIN_SEGMENT_LENGTH {
             let why = format!(
@@ -500,11 +667,19 @@ impl Checker<'_> {
         }
         let count = *s.count.get_ref();
         if count == 0 || count > MAX_STRANDS {
-            return Err(self.err(&s.count, field("count"), format!("{count} must be between 1 and {MAX_STRANDS}")));
+            return Err(self.err(
+                &s.count,
+                field("count"),
+                format!("{count} must be between 1 and {MAX_STRANDS}"),
+            ));
         }
         let quadrature = *s.quadrature.get_ref();
         if !(1..=crate::model::strand::MAX_QUADRATURE).contains(&quadrature) {
-            return Err(self.err(&s.quadrature, field("quadrature"), format!("{quadrature} must be between 1 and 8")));
+            return Err(self.err(
+                &s.quadrature,
+                field("quadrature"),
+                format!("{quadrature} must be between 1 and 8"),
+            ));
         }
         let mut model = StrandModel::uniform(hair, length, n);
         if let Some(given) = &s.lengths {
@@ -525,21 +700,49 @@ impl Checker<'_> {
         }
         if let Some(v) = &s.internal_friction {
             let why = "hair has about 1e-11; this much would make it creep back over minutes";
-            model.gamma = self.at_most(v, &field("internal_friction"), false, MAX_INTERNAL_FRICTION, " N m^2 s", why)?;
+            model.gamma = self.at_most(
+                v,
+                &field("internal_friction"),
+                false,
+                MAX_INTERNAL_FRICTION,
+                " N m^2 s",
+                why,
+            )?;
         }
         if s.rotational_inertia {
             model.rho_i = hair.properties().rho_i;
         }
         let curl = "a radius of 0.1 mm, about the fibre's own diameter";
-        let curvature = |v: &Spanned<f64>, name: &str| self.at_most(v, &field(name), false, MAX_CURVATURE, " rad/m", curl);
-        let twist = s.rest_twist.as_ref().map(|v| curvature(v, "rest_twist")).transpose()?;
-        let bend = s.rest_bend.as_ref().map(|v| curvature(v, "rest_bend")).transpose()?;
+        let curvature = |v: &Spanned<f64>, name: &str| {
+            self.at_most(v, &field(name), false, MAX_CURVATURE, " rad/m", curl)
+        };
+        let twist = s
+            .rest_twist
+            .as_ref()
+            .map(|v| curvature(v, "rest_twist"))
+            .transpose()?;
+        let bend = s
+            .rest_bend
+            .as_ref()
+            .map(|v| curvature(v, "rest_bend"))
+            .transpose()?;
         model.rest = rest_curvature(s.rest, n, twist, bend);
-        let direction = s.direction.as_ref().map(|v| self.vector(v, &field("direction"), true)).transpose()?;
-        let major = s.major_axis.as_ref().map(|v| self.vector(v, &field("major_axis"), true)).transpose()?;
+        let direction = s
+            .direction
+            .as_ref()
+            .map(|v| self.vector(v, &field("direction"), true))
+            .transpose()?;
+        let major = s
+            .major_axis
+            .as_ref()
+            .map(|v| self.vector(v, &field("major_axis"), true))
+            .transpose()?;
         if let Some(d) = direction {
             model.root_frame = root_frame(d, major).ok_or_else(|| {
-                let span = s.major_axis.as_ref().unwrap_or(s.direction.as_ref().expect("direction is Some"));
+                let span = s
+                    .major_axis
+                    .as_ref()
+                    .unwrap_or(s.direction.as_ref().expect("direction is Some"));
                 self.err(span, field("major_axis"), "is parallel to direction")
             })?;
         } else if major.is_some() {
@@ -547,8 +750,18 @@ impl Checker<'_> {
             return Err(self.err(span, field("major_axis"), "needs `direction` too"));
         }
         let far = "a scene is a head of hair, not a landscape";
-        let root = s.root.as_ref().map(|v| self.bounded_vector(v, &field("root"), MAX_EXTENT, " m", far)).transpose()?.unwrap_or_default();
-        let spacing = s.spacing.as_ref().map(|v| self.vector(v, &field("spacing"), false)).transpose()?.unwrap_or_default();
+        let root = s
+            .root
+            .as_ref()
+            .map(|v| self.bounded_vector(v, &field("root"), MAX_EXTENT, " m", far))
+            .transpose()?
+            .unwrap_or_default();
+        let spacing = s
+            .spacing
+            .as_ref()
+            .map(|v| self.vector(v, &field("spacing"), false))
+            .transpose()?
+            .unwrap_or_default();
         if let Some(v) = &s.spacing {
             let last = (root + spacing * (count - 1) as f64).norm();
             if last.is_nan() || last > MAX_EXTENT {
@@ -578,12 +791,19 @@ impl Checker<'_> {
 
 /// Rest curvature per preset: `wavy` alternates the bend sign per segment (default
 /// 40 rad/m), `curly` is a helix (default twist 40, bend 200 rad/m: radius 4.8 mm).
-pub fn rest_curvature(shape: RestShape, n: usize, twist: Option<f64>, bend: Option<f64>) -> Vec<f64> {
+pub fn rest_curvature(
+    shape: RestShape,
+    n: usize,
+    twist: Option<f64>,
+    bend: Option<f64>,
+) -> Vec<f64> {
     match shape {
         RestShape::Straight => vec![0.0; 2 * n],
         RestShape::Wavy => {
             let b = bend.unwrap_or(40.0);
-            (0..n).flat_map(|q| [0.0, if q % 2 == 0 { b } else { -b }]).collect()
+            (0..n)
+                .flat_map(|q| [0.0, if q % 2 == 0 { b } else { -b }])
+                .collect()
         }
         RestShape::Curly => {
             let (t, b) = (twist.unwrap_or(40.0), bend.unwrap_or(200.0));

@@ -119,7 +119,10 @@ mod tests {
     // itself (sum |terms| / |sum|) times a few eps, plus a few eps for the branches.
     #[test]
     fn family_matches_series() {
-        for &z in &[0.0, 1e-300, 1e-12, 1e-8, 1e-4, 1e-2, 0.3, 1.0, 1.999, 2.0, 2.5, 5.0, 10.0, 20.0, 29.9, 30.0, 35.0] {
+        for &z in &[
+            0.0, 1e-300, 1e-12, 1e-8, 1e-4, 1e-2, 0.3, 1.0, 1.999, 2.0, 2.5, 5.0, 10.0, 20.0, 29.9,
+            30.0, 35.0,
+        ] {
             let f = ffamily::<10>(z);
             for m in 0..10 {
                 let r = reference(z, m);
@@ -135,7 +138,11 @@ mod tests {
                     s / r.abs()
                 };
                 let tol = (16.0 + 4.0 * cancel) * f64::EPSILON * r.abs();
-                assert!((f[m] - r).abs() <= tol, "z={z} m={m}: {} vs {r} (tol {tol})", f[m]);
+                assert!(
+                    (f[m] - r).abs() <= tol,
+                    "z={z} m={m}: {} vs {r} (tol {tol})",
+                    f[m]
+                );
             }
         }
     }
@@ -153,7 +160,10 @@ mod tests {
             for m in 4..8 {
                 let lhs = f[m];
                 let rhs = INV_FACT[m] - z * f[m + 2];
-                assert!((lhs - rhs).abs() <= 64.0 * f64::EPSILON * (INV_FACT[m]), "z={z} m={m}");
+                assert!(
+                    (lhs - rhs).abs() <= 64.0 * f64::EPSILON * (INV_FACT[m]),
+                    "z={z} m={m}"
+                );
             }
         }
     }
@@ -166,7 +176,10 @@ mod tests {
             let f = ffamily::<8>(z);
             let (a, b, c) = crate::model::series::abc(z);
             for (x, y) in [(f[1], a), (f[2], b), (f[3], c)] {
-                assert!((x - y).abs() <= 8.0 * f64::EPSILON * y.abs().max(1e-3 / z.max(1.0)), "z={z}: {x} {y}");
+                assert!(
+                    (x - y).abs() <= 8.0 * f64::EPSILON * y.abs().max(1e-3 / z.max(1.0)),
+                    "z={z}: {x} {y}"
+                );
             }
         }
     }

@@ -3,7 +3,7 @@
 //!
 //! Only per-segment kernels are generated (`generated/kernels_*.rs`, one set per
 //! [`KernelKey`]: quadrature and the in-segment terms drag, rotational inertia and contact).
-//! The recursion over segments ([`recursion`]) is plain Rust and serves every segment count,
+//! The recursion over segments (`recursion.rs`) is plain Rust and serves every segment count,
 //! any lengths, and the run-time terms gravity, rest curvature and damping.
 //!
 //! [`solver_for_needs`] is the one place that picks the equations for a model: the cheapest
@@ -85,7 +85,10 @@ pub struct ContactKernels {
 
 impl fmt::Debug for KernelSet {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_struct("KernelSet").field("key", &self.key.name()).field("ops", &self.ops).finish()
+        f.debug_struct("KernelSet")
+            .field("key", &self.key.name())
+            .field("ops", &self.ops)
+            .finish()
     }
 }
 
@@ -105,7 +108,9 @@ impl FromStr for SolverKind {
         match s {
             "generated" => Ok(SolverKind::Generated),
             "handwritten" => Ok(SolverKind::Handwritten),
-            _ => Err(format!("unknown solver `{s}` (expected `generated` or `handwritten`)")),
+            _ => Err(format!(
+                "unknown solver `{s}` (expected `generated` or `handwritten`)"
+            )),
         }
     }
 }
@@ -140,7 +145,9 @@ pub enum SolverError {
         available: String,
     },
     /// A kernel set asked for by name does not fit the model.
-    #[error("kernel set {set} does not serve a model with {quadrature} Gauss points and terms {needs}")]
+    #[error(
+        "kernel set {set} does not serve a model with {quadrature} Gauss points and terms {needs}"
+    )]
     Mismatch {
         /// The kernel set.
         set: String,
@@ -184,7 +191,10 @@ pub fn find_kernels(model: &StrandModel, needs: Terms) -> Option<&'static Kernel
 }
 
 /// A solver for `model` that also supports a contact force (see [`solver_for_needs`]).
-pub fn solver_for(model: &StrandModel, kind: SolverKind) -> Result<Box<dyn StrandDynamics>, SolverError> {
+pub fn solver_for(
+    model: &StrandModel,
+    kind: SolverKind,
+) -> Result<Box<dyn StrandDynamics>, SolverError> {
     solver_for_needs(model, kind, true)
 }
 
@@ -220,12 +230,33 @@ pub fn generated_with(
     model.validate()?;
     let needs = required_terms(model, contact);
     if set.key.quadrature != model.quadrature || !set.key.covers(&needs) {
-        return Err(SolverError::Mismatch { set: set.key.name(), quadrature: model.quadrature, needs: needs.label() });
+        return Err(SolverError::Mismatch {
+            set: set.key.name(),
+            quadrature: model.quadrature,
+            needs: needs.label(),
+        });
     }
-    let terms = Terms { drag: set.key.drag, rot_inertia: set.key.rot_inertia, contact: set.key.contact, ..needs };
-    let lengths = if is_uniform(model) { Lengths::Uniform } else { Lengths::Given };
-    let spec = SolverSpec { segments: model.segments(), quadrature: model.quadrature, lengths, terms };
-    let compiled = COMPILED.iter().find(|c| c.set.key == set.key).ok_or_else(|| not_generated(model, needs))?;
+    let terms = Terms {
+        drag: set.key.drag,
+        rot_inertia: set.key.rot_inertia,
+        contact: set.key.contact,
+        ..needs
+    };
+    let lengths = if is_uniform(model) {
+        Lengths::Uniform
+    } else {
+        Lengths::Given
+    };
+    let spec = SolverSpec {
+        segments: model.segments(),
+        quadrature: model.quadrature,
+        lengths,
+        terms,
+    };
+    let compiled = COMPILED
+        .iter()
+        .find(|c| c.set.key == set.key)
+        .ok_or_else(|| not_generated(model, needs))?;
     Ok((compiled.make)(spec, model.clone()))
 }
 
@@ -241,6 +272,10 @@ fn not_generated(model: &StrandModel, needs: Terms) -> SolverError {
         wanted: wanted.name(),
         needs: needs.label(),
         command: wanted.regenerate_command(),
-        available: if available.is_empty() { "none".into() } else { available.join(", ") },
+        available: if available.is_empty() {
+            "none".into()
+        } else {
+            available.join(", ")
+        },
     }
 }

@@ -14,11 +14,11 @@
 use super::ffamily::ffamily;
 use super::spec::SolverSpec;
 use super::{ContactKernels, KernelSet, Kernels};
-use std::marker::PhantomData;
 use crate::dynamics::{ContactUnsupported, PointForce, StrandDynamics};
 use crate::model::quadrature::gauss_legendre;
 use crate::model::StrandModel;
 use nalgebra::{DMatrix, Matrix3, Vector3};
+use std::marker::PhantomData;
 
 /// `f_0 .. f_9` at a point.
 const NF: usize = 10;
@@ -65,7 +65,18 @@ impl Layout {
         let p_nd = p_l + 1;
         let p_fam = p_nd + g * nw;
         let p_fl = p_fam + g * NF;
-        Layout { s, nw, g, p_s, p_l, p_nd, p_fam, p_fl, np: p_fl + NF, no: 8 + s }
+        Layout {
+            s,
+            nw,
+            g,
+            p_s,
+            p_l,
+            p_nd,
+            p_fam,
+            p_fl,
+            np: p_fl + NF,
+            no: 8 + s,
+        }
     }
 }
 
@@ -146,10 +157,16 @@ impl<K: Kernels> Recursion<K> {
                 }
             }
         }
-        let damp = terms.damping.then(|| (0..d).map(|i| model.gamma * model.lengths[i / 2]).collect());
+        let damp = terms
+            .damping
+            .then(|| (0..d).map(|i| model.gamma * model.lengths[i / 2]).collect());
         let rest = terms.rest.then(|| model.rest.clone());
         let f = &model.root_frame;
-        let root_t = [[f[(0, 0)], f[(1, 0)], f[(2, 0)]], [f[(0, 1)], f[(1, 1)], f[(2, 1)]], [f[(0, 2)], f[(1, 2)], f[(2, 2)]]];
+        let root_t = [
+            [f[(0, 0)], f[(1, 0)], f[(2, 0)]],
+            [f[(0, 1)], f[(1, 1)], f[(2, 1)]],
+            [f[(0, 2)], f[(1, 2)], f[(2, 2)]],
+        ];
         let mut root_acc = [0.0; 3];
         if terms.gravity {
             let g = &model.gravity;
@@ -238,7 +255,8 @@ impl<K: Kernels> Recursion<K> {
             p[lay.p_nd..lay.p_nd + node_len].copy_from_slice(nodes);
             for k in 0..lay.g {
                 let u = nodes[k * lay.nw];
-                p[lay.p_fam + k * NF..lay.p_fam + (k + 1) * NF].copy_from_slice(&ffamily::<NF>(x * (u * u)));
+                p[lay.p_fam + k * NF..lay.p_fam + (k + 1) * NF]
+                    .copy_from_slice(&ffamily::<NF>(x * (u * u)));
             }
             p[lay.p_fl..lay.p_fl + NF].copy_from_slice(&ffamily::<NF>(x * (l * l)));
             let mut o = [0.0; NO_MAX];
@@ -264,7 +282,10 @@ impl<K: Kernels> Recursion<K> {
         for seg in (0..self.n).rev() {
             self.w.fm[seg] = fm;
             let mut o = [0.0; 8];
-            (K::SET.bwd)(&bwd_input(self.p(seg), &Self::LAY, &fm, &self.w.own[seg]), &mut o);
+            (K::SET.bwd)(
+                &bwd_input(self.p(seg), &Self::LAY, &fm, &self.w.own[seg]),
+                &mut o,
+            );
             for (j, oj) in o[..2].iter().enumerate() {
                 let i = 2 * seg + j;
                 res[self.d + i] = self.internal(i, q, v) + oj;
@@ -294,7 +315,12 @@ impl<K: Kernels> Recursion<K> {
 
     /// Tangents of the forward pass seeded at segment `seed` (4 directions: d/dk0, d/dk1,
     /// d/dv0 + cj d/dv0', d/dv1 + cj d/dv1'), into `own_t[seed..]`.
-    fn forward_tangents(&mut self, seed: usize, cj: f64, hit: Option<(usize, f64, [f64; 3], ContactKernels)>) {
+    fn forward_tangents(
+        &mut self,
+        seed: usize,
+        cj: f64,
+        hit: Option<(usize, f64, [f64; 3], ContactKernels)>,
+    ) {
         let lay = Self::LAY;
         let (s, no) = (lay.s, lay.no);
         let mut od = [0.0; 4 * NO_MAX];
@@ -308,7 +334,10 @@ impl<K: Kernels> Recursion<K> {
         if let Some((cs, u, _, ck)) = hit {
             if cs == seed {
                 let mut cd = [0.0; 16];
-                (ck.dk)(&contact_input(p[0], p[1], u, &p[lay.p_s + 12..lay.p_s + 15]), &mut cd);
+                (ck.dk)(
+                    &contact_input(p[0], p[1], u, &p[lay.p_s + 12..lay.p_s + 15]),
+                    &mut cd,
+                );
                 for d in 0..2 {
                     for i in 0..8 {
                         self.w.own_t[seed][d][i] += cd[d * 8 + i];
@@ -327,7 +356,10 @@ impl<K: Kernels> Recursion<K> {
                 if cs == seg {
                     for d in 0..4 {
                         let mut co = [0.0; 8];
-                        (ck.eval)(&contact_input(p[0], p[1], u, &st_t[d * s + 12..d * s + 15]), &mut co);
+                        (ck.eval)(
+                            &contact_input(p[0], p[1], u, &st_t[d * s + 12..d * s + 15]),
+                            &mut co,
+                        );
                         for (a, b) in self.w.own_t[seg][d].iter_mut().zip(co) {
                             *a += b;
                         }
@@ -385,7 +417,9 @@ impl<K: Kernels> StrandDynamics for Recursion<K> {
 
     fn set_contact(&mut self, contact: Option<PointForce>) -> Result<(), ContactUnsupported> {
         if contact.is_some() && K::SET.contact.is_none() {
-            return Err(ContactUnsupported { solver: self.name() });
+            return Err(ContactUnsupported {
+                solver: self.name(),
+            });
         }
         self.contact = contact;
         Ok(())
@@ -428,7 +462,11 @@ impl<K: Kernels> StrandDynamics for Recursion<K> {
                     (K::SET.bwd_dk)(&bwd_input(p, &lay, &self.w.fm[seg], &[0.0; 8]), &mut bdk);
                 }
                 for dir in 0..4 {
-                    let own = if seg >= seed { self.w.own_t[seg][dir] } else { [0.0; 8] };
+                    let own = if seg >= seed {
+                        self.w.own_t[seg][dir]
+                    } else {
+                        [0.0; 8]
+                    };
                     let mut o = [0.0; 8];
                     (K::SET.bwd)(&bwd_input(p, &lay, &fm_t[dir], &own), &mut o);
                     if seg == seed && dir < 2 {
@@ -474,7 +512,11 @@ impl<K: Kernels> StrandDynamics for Recursion<K> {
                 }
                 let mut fm = [0.0; 6];
                 for seg in (0..n).rev() {
-                    let own = if seg >= seed { self.w.own_t[seg][0] } else { [0.0; 8] };
+                    let own = if seg >= seed {
+                        self.w.own_t[seg][0]
+                    } else {
+                        [0.0; 8]
+                    };
                     let mut o = [0.0; 8];
                     (K::SET.bwd)(&bwd_input(self.p(seg), &lay, &fm, &own), &mut o);
                     m[(2 * seg, col)] = o[0];
@@ -487,8 +529,11 @@ impl<K: Kernels> StrandDynamics for Recursion<K> {
 
     fn forces(&mut self, q: &[f64], v: &[f64], f: &mut [f64]) {
         let d = self.d;
-        let (mut y, mut yp, mut res) =
-            (std::mem::take(&mut self.w.y), std::mem::take(&mut self.w.yp), std::mem::take(&mut self.w.res));
+        let (mut y, mut yp, mut res) = (
+            std::mem::take(&mut self.w.y),
+            std::mem::take(&mut self.w.yp),
+            std::mem::take(&mut self.w.res),
+        );
         y[..d].copy_from_slice(q);
         y[d..].copy_from_slice(v);
         yp[..d].copy_from_slice(v);
@@ -529,7 +574,8 @@ impl<K: Kernels> StrandDynamics for Recursion<K> {
             }
         }
         for j in 0..2 {
-            jac.fixed_view_mut::<3, 1>(0, 2 * cs + j).copy_from(&(frame * vec_at(&o, 12 + 3 * j)));
+            jac.fixed_view_mut::<3, 1>(0, 2 * cs + j)
+                .copy_from(&(frame * vec_at(&o, 12 + 3 * j)));
         }
         r
     }
@@ -543,7 +589,9 @@ impl<K: Kernels> StrandDynamics for Recursion<K> {
             let (k0, k1, l) = (q[2 * seg], q[2 * seg + 1], self.lengths[seg]);
             pts.push(start);
             for i in 1..per {
-                pts.push(start + frame * vec_at(&self.placement(k0, k1, l * i as f64 / per as f64), 0));
+                pts.push(
+                    start + frame * vec_at(&self.placement(k0, k1, l * i as f64 / per as f64), 0),
+                );
             }
             let o = self.placement(k0, k1, l);
             start += frame * vec_at(&o, 0);

@@ -40,29 +40,65 @@ pub struct Terms {
 }
 
 /// Term names in canonical order, as used in solver names and on the command line.
-pub const TERM_NAMES: [&str; 6] = ["gravity", "drag", "contact", "rest", "rotinertia", "damping"];
+pub const TERM_NAMES: [&str; 6] = [
+    "gravity",
+    "drag",
+    "contact",
+    "rest",
+    "rotinertia",
+    "damping",
+];
 
 impl Terms {
     /// Every term.
-    pub const FULL: Terms =
-        Terms { gravity: true, drag: true, contact: true, rest: true, rot_inertia: true, damping: true };
+    pub const FULL: Terms = Terms {
+        gravity: true,
+        drag: true,
+        contact: true,
+        rest: true,
+        rot_inertia: true,
+        damping: true,
+    };
     /// No term at all (inertia and elasticity only).
-    pub const NONE: Terms =
-        Terms { gravity: false, drag: false, contact: false, rest: false, rot_inertia: false, damping: false };
+    pub const NONE: Terms = Terms {
+        gravity: false,
+        drag: false,
+        contact: false,
+        rest: false,
+        rot_inertia: false,
+        damping: false,
+    };
 
     /// The flags in the order of [`TERM_NAMES`].
     pub fn flags(&self) -> [bool; 6] {
-        [self.gravity, self.drag, self.contact, self.rest, self.rot_inertia, self.damping]
+        [
+            self.gravity,
+            self.drag,
+            self.contact,
+            self.rest,
+            self.rot_inertia,
+            self.damping,
+        ]
     }
 
     /// From flags in the order of [`TERM_NAMES`].
     pub fn from_flags(f: [bool; 6]) -> Self {
-        Terms { gravity: f[0], drag: f[1], contact: f[2], rest: f[3], rot_inertia: f[4], damping: f[5] }
+        Terms {
+            gravity: f[0],
+            drag: f[1],
+            contact: f[2],
+            rest: f[3],
+            rot_inertia: f[4],
+            damping: f[5],
+        }
     }
 
     /// Whether every term of `other` is also in `self`.
     pub fn covers(&self, other: &Terms) -> bool {
-        self.flags().iter().zip(other.flags()).all(|(&s, o)| s || !o)
+        self.flags()
+            .iter()
+            .zip(other.flags())
+            .all(|(&s, o)| s || !o)
     }
 
     /// Number of terms present.
@@ -75,8 +111,12 @@ impl Terms {
         if *self == Terms::FULL {
             return "full".into();
         }
-        let names: Vec<&str> =
-            TERM_NAMES.iter().zip(self.flags()).filter(|(_, b)| *b).map(|(n, _)| *n).collect();
+        let names: Vec<&str> = TERM_NAMES
+            .iter()
+            .zip(self.flags())
+            .filter(|(_, b)| *b)
+            .map(|(n, _)| *n)
+            .collect();
         if names.is_empty() {
             "none".into()
         } else {
@@ -127,13 +167,21 @@ pub const MAX_SEGMENTS: usize = 200;
 impl SolverSpec {
     /// The full-feature solver for `n` uniform segments and the default quadrature.
     pub fn full(n: usize) -> Self {
-        SolverSpec { segments: n, quadrature: DEFAULT_QUADRATURE, lengths: Lengths::Uniform, terms: Terms::FULL }
+        SolverSpec {
+            segments: n,
+            quadrature: DEFAULT_QUADRATURE,
+            lengths: Lengths::Uniform,
+            terms: Terms::FULL,
+        }
     }
 
     /// Checks the ranges (1..=MAX_SEGMENTS segments, 1..=8 Gauss points).
     pub fn validate(&self) -> Result<(), String> {
         if !(1..=MAX_SEGMENTS).contains(&self.segments) {
-            return Err(format!("segments = {} must be in 1..={MAX_SEGMENTS}", self.segments));
+            return Err(format!(
+                "segments = {} must be in 1..={MAX_SEGMENTS}",
+                self.segments
+            ));
         }
         if !(1..=8).contains(&self.quadrature) {
             return Err(format!("quadrature = {} must be in 1..=8", self.quadrature));
@@ -147,7 +195,13 @@ impl SolverSpec {
             Lengths::Uniform => "uniform",
             Lengths::Given => "given",
         };
-        format!("n{}-g{}-{}-{}", self.segments, self.quadrature, lengths, self.terms.label())
+        format!(
+            "n{}-g{}-{}-{}",
+            self.segments,
+            self.quadrature,
+            lengths,
+            self.terms.label()
+        )
     }
 
     /// Rust module name, e.g. `n10_g4_uniform_full`.
@@ -180,14 +234,25 @@ impl SolverSpec {
             (Some(n), Some(g), Some(l), Some(t)) => (n, g, l, t),
             _ => return Err(bad()),
         };
-        let segments = n.strip_prefix('n').and_then(|x| x.parse().ok()).ok_or_else(bad)?;
-        let quadrature = g.strip_prefix('g').and_then(|x| x.parse().ok()).ok_or_else(bad)?;
+        let segments = n
+            .strip_prefix('n')
+            .and_then(|x| x.parse().ok())
+            .ok_or_else(bad)?;
+        let quadrature = g
+            .strip_prefix('g')
+            .and_then(|x| x.parse().ok())
+            .ok_or_else(bad)?;
         let lengths = match l {
             "uniform" => Lengths::Uniform,
             "given" => Lengths::Given,
             _ => return Err(bad()),
         };
-        let spec = SolverSpec { segments, quadrature, lengths, terms: Terms::parse(t)? };
+        let spec = SolverSpec {
+            segments,
+            quadrature,
+            lengths,
+            terms: Terms::parse(t)?,
+        };
         spec.validate()?;
         Ok(spec)
     }
@@ -221,21 +286,44 @@ pub struct KernelKey {
 /// The kernel sets the crate ships (`--all` derives these and every other set in
 /// `generated/`): no in-segment term, drag only (hanging strands in air), and everything.
 pub const SHIPPED_KERNELS: [KernelKey; 3] = [
-    KernelKey { quadrature: DEFAULT_QUADRATURE, drag: false, rot_inertia: false, contact: false },
-    KernelKey { quadrature: DEFAULT_QUADRATURE, drag: true, rot_inertia: false, contact: false },
-    KernelKey { quadrature: DEFAULT_QUADRATURE, drag: true, rot_inertia: true, contact: true },
+    KernelKey {
+        quadrature: DEFAULT_QUADRATURE,
+        drag: false,
+        rot_inertia: false,
+        contact: false,
+    },
+    KernelKey {
+        quadrature: DEFAULT_QUADRATURE,
+        drag: true,
+        rot_inertia: false,
+        contact: false,
+    },
+    KernelKey {
+        quadrature: DEFAULT_QUADRATURE,
+        drag: true,
+        rot_inertia: true,
+        contact: true,
+    },
 ];
 
 impl KernelKey {
     /// Canonical name, e.g. `kernels-g4-plain` or `kernels-g4-drag+rotinertia+contact`.
     pub fn name(&self) -> String {
         let mut parts = Vec::new();
-        for (on, name) in [(self.drag, "drag"), (self.rot_inertia, "rotinertia"), (self.contact, "contact")] {
+        for (on, name) in [
+            (self.drag, "drag"),
+            (self.rot_inertia, "rotinertia"),
+            (self.contact, "contact"),
+        ] {
             if on {
                 parts.push(name);
             }
         }
-        let inner = if parts.is_empty() { "plain".to_string() } else { parts.join("+") };
+        let inner = if parts.is_empty() {
+            "plain".to_string()
+        } else {
+            parts.join("+")
+        };
         format!("kernels-g{}-{inner}", self.quadrature)
     }
 
@@ -260,7 +348,12 @@ impl KernelKey {
         if !(1..=8).contains(&quadrature) {
             return Err(format!("quadrature = {quadrature} must be in 1..=8"));
         }
-        let mut key = KernelKey { quadrature, drag: false, rot_inertia: false, contact: false };
+        let mut key = KernelKey {
+            quadrature,
+            drag: false,
+            rot_inertia: false,
+            contact: false,
+        };
         if terms != "plain" {
             for t in terms.split(['+', '-']) {
                 match t {
@@ -276,12 +369,19 @@ impl KernelKey {
 
     /// The terms this set provides (the run-time terms of the recursion are not included).
     pub fn terms(&self) -> Terms {
-        Terms { drag: self.drag, rot_inertia: self.rot_inertia, contact: self.contact, ..Terms::NONE }
+        Terms {
+            drag: self.drag,
+            rot_inertia: self.rot_inertia,
+            contact: self.contact,
+            ..Terms::NONE
+        }
     }
 
     /// Whether this set provides every in-segment term of `needs`.
     pub fn covers(&self, needs: &Terms) -> bool {
-        (self.drag || !needs.drag) && (self.rot_inertia || !needs.rot_inertia) && (self.contact || !needs.contact)
+        (self.drag || !needs.drag)
+            && (self.rot_inertia || !needs.rot_inertia)
+            && (self.contact || !needs.contact)
     }
 
     /// The command that (re)generates this kernel set into `generated/`.
@@ -290,12 +390,23 @@ impl KernelKey {
         if self.quadrature != DEFAULT_QUADRATURE {
             cmd += &format!(" --quadrature {}", self.quadrature);
         }
-        let t: Vec<&str> = [(self.drag, "drag"), (self.rot_inertia, "rotinertia"), (self.contact, "contact")]
-            .iter()
-            .filter(|(on, _)| *on)
-            .map(|(_, n)| *n)
-            .collect();
-        cmd += &format!(" --terms {}", if t.is_empty() { "none".to_string() } else { t.join(",") });
+        let t: Vec<&str> = [
+            (self.drag, "drag"),
+            (self.rot_inertia, "rotinertia"),
+            (self.contact, "contact"),
+        ]
+        .iter()
+        .filter(|(on, _)| *on)
+        .map(|(_, n)| *n)
+        .collect();
+        cmd += &format!(
+            " --terms {}",
+            if t.is_empty() {
+                "none".to_string()
+            } else {
+                t.join(",")
+            }
+        );
         cmd
     }
 }
