@@ -113,7 +113,7 @@ fn derive_in_child(key: &KernelKey, args: &Args) -> Result<bool, String> {
         .arg("--quadrature")
         .arg(key.quadrature.to_string())
         .arg("--terms")
-        .arg(terms_arg(key));
+        .arg(key.terms_arg());
     cmd.arg("--out").arg(&args.out);
     if args.check {
         cmd.arg("--check");
@@ -128,24 +128,6 @@ fn derive_in_child(key: &KernelKey, args: &Args) -> Result<bool, String> {
         Some(0) => Ok(false),
         Some(c) if c == i32::from(CHILD_DIFFERS) => Ok(true),
         _ => Err(format!("deriving {key} failed ({status})")),
-    }
-}
-
-/// The `--terms` value that selects `key`.
-fn terms_arg(key: &KernelKey) -> String {
-    let t: Vec<&str> = [
-        (key.drag, "drag"),
-        (key.rot_inertia, "rotinertia"),
-        (key.contact, "contact"),
-    ]
-    .iter()
-    .filter(|(on, _)| *on)
-    .map(|(_, n)| *n)
-    .collect();
-    if t.is_empty() {
-        "none".into()
-    } else {
-        t.join(",")
     }
 }
 
@@ -185,7 +167,7 @@ fn parse() -> Result<Option<Args>, String> {
     }
     let mut keys = Vec::new();
     if let Some(t) = &terms {
-        keys.push(key_of(quadrature, t)?);
+        keys.push(KernelKey::from_terms(quadrature, t).map_err(|e| format!("--terms: {e}"))?);
     }
     if all {
         keys.extend(SHIPPED_KERNELS);
@@ -205,41 +187,6 @@ fn parse() -> Result<Option<Args>, String> {
         out,
         stats,
     }))
-}
-
-/// The kernel key for `--quadrature G --terms LIST`.
-fn key_of(quadrature: usize, terms: &str) -> Result<KernelKey, String> {
-    let mut key = KernelKey {
-        quadrature,
-        drag: false,
-        rot_inertia: false,
-        contact: false,
-    };
-    for t in terms
-        .split([',', '+'])
-        .map(str::trim)
-        .filter(|t| !t.is_empty())
-    {
-        match t {
-            "drag" => key.drag = true,
-            "rotinertia" => key.rot_inertia = true,
-            "contact" => key.contact = true,
-            "full" => (key.drag, key.rot_inertia, key.contact) = (true, true, true),
-            "none" => {}
-            "gravity" | "rest" | "damping" => {
-                return Err(format!(
-                    "--terms: `{t}` is a run-time term of the recursion, not generated"
-                ))
-            }
-            _ => {
-                return Err(format!(
-                    "--terms: unknown term `{t}` (drag, rotinertia, contact, full, none)"
-                ))
-            }
-        }
-    }
-    // Validates the quadrature range.
-    KernelKey::parse(&key.name())
 }
 
 /// Kernel sets whose files are already in `dir` (so that a user's extra set is kept fresh).

@@ -307,22 +307,26 @@ pub const SHIPPED_KERNELS: [KernelKey; 3] = [
 ];
 
 impl KernelKey {
-    /// Canonical name, e.g. `kernels-g4-plain` or `kernels-g4-drag+rotinertia+contact`.
-    pub fn name(&self) -> String {
-        let mut parts = Vec::new();
-        for (on, name) in [
+    /// The in-segment terms present, in canonical order.
+    fn term_names(&self) -> Vec<&'static str> {
+        [
             (self.drag, "drag"),
             (self.rot_inertia, "rotinertia"),
             (self.contact, "contact"),
-        ] {
-            if on {
-                parts.push(name);
-            }
-        }
-        let inner = if parts.is_empty() {
+        ]
+        .iter()
+        .filter(|(on, _)| *on)
+        .map(|(_, n)| *n)
+        .collect()
+    }
+
+    /// Canonical name, e.g. `kernels-g4-plain` or `kernels-g4-drag+rotinertia+contact`.
+    pub fn name(&self) -> String {
+        let t = self.term_names();
+        let inner = if t.is_empty() {
             "plain".to_string()
         } else {
-            parts.join("+")
+            t.join("+")
         };
         format!("kernels-g{}-{inner}", self.quadrature)
     }
@@ -337,14 +341,9 @@ impl KernelKey {
         format!("{}.rs", self.module_name())
     }
 
-    /// Parses a canonical name or a module name (the inverse of [`KernelKey::name`] and
-    /// [`KernelKey::module_name`]).
-    pub fn parse(name: &str) -> Result<Self, String> {
-        let bad = || format!("`{name}` is not a kernel set name like `kernels-g4-drag`");
-        let n = name.trim().replace('_', "-");
-        let rest = n.strip_prefix("kernels-g").ok_or_else(bad)?;
-        let (g, terms) = rest.split_once('-').ok_or_else(bad)?;
-        let quadrature: usize = g.parse().map_err(|_| bad())?;
+    /// The set with `quadrature` Gauss points and the in-segment terms of `list`: `none`,
+    /// `full`, or names (`drag`, `rotinertia`, `contact`) separated by `,` or `+`.
+    pub fn from_terms(quadrature: usize, list: &str) -> Result<Self, String> {
         if !(1..=8).contains(&quadrature) {
             return Err(format!("quadrature = {quadrature} must be in 1..=8"));
         }
@@ -354,15 +353,44 @@ impl KernelKey {
             rot_inertia: false,
             contact: false,
         };
-        if terms != "plain" {
-            for t in terms.split(['+', '-']) {
-                match t {
-                    "drag" => key.drag = true,
-                    "rotinertia" => key.rot_inertia = true,
-                    "contact" => key.contact = true,
-                    _ => return Err(bad()),
+        for t in list
+            .split([',', '+'])
+            .map(str::trim)
+            .filter(|t| !t.is_empty())
+        {
+            match t {
+                "drag" => key.drag = true,
+                "rotinertia" => key.rot_inertia = true,
+                "contact" => key.contact = true,
+                "full" => (key.drag, key.rot_inertia, key.contact) = (true, true, true),
+                "none" | "plain" => {}
+                "gravity" | "rest" | "damping" => {
+                    return Err(format!(
+                        "`{t}` is a run-time term of the recursion, not generated"
+                    ))
+                }
+                _ => {
+                    return Err(format!(
+                        "unknown term `{t}` (drag, rotinertia, contact, full, none)"
+                    ))
                 }
             }
+        }
+        Ok(key)
+    }
+
+    /// Parses a canonical name or a module name (the inverse of [`KernelKey::name`] and
+    /// [`KernelKey::module_name`]).
+    pub fn parse(name: &str) -> Result<Self, String> {
+        let bad = || format!("`{name}` is not a kernel set name like `kernels-g4-drag`");
+        let n = name.trim().replace('_', "-");
+        let rest = n.strip_prefix("kernels-g").ok_or_else(bad)?;
+        let (g, terms) = rest.split_once('-').ok_or_else(bad)?;
+        let quadrature: usize = g.parse().map_err(|_| bad())?;
+        let key = KernelKey::from_terms(quadrature, &terms.replace('-', "+"))?;
+        // Only canonical names: the terms in canonical order, `plain` for none.
+        if key.name().replace('+', "-") != n.replace('+', "-") {
+            return Err(bad());
         }
         Ok(key)
     }
@@ -384,30 +412,23 @@ impl KernelKey {
             && (self.contact || !needs.contact)
     }
 
+    /// The generator's `--terms` value that selects this set (`none`, or e.g. `drag,contact`).
+    pub fn terms_arg(&self) -> String {
+        let t = self.term_names();
+        if t.is_empty() {
+            "none".into()
+        } else {
+            t.join(",")
+        }
+    }
+
     /// The command that (re)generates this kernel set into `generated/`.
     pub fn regenerate_command(&self) -> String {
         let mut cmd = String::from("cargo run -p hairhandle-codegen --release --");
         if self.quadrature != DEFAULT_QUADRATURE {
             cmd += &format!(" --quadrature {}", self.quadrature);
         }
-        let t: Vec<&str> = [
-            (self.drag, "drag"),
-            (self.rot_inertia, "rotinertia"),
-            (self.contact, "contact"),
-        ]
-        .iter()
-        .filter(|(on, _)| *on)
-        .map(|(_, n)| *n)
-        .collect();
-        cmd += &format!(
-            " --terms {}",
-            if t.is_empty() {
-                "none".to_string()
-            } else {
-                t.join(",")
-            }
-        );
-        cmd
+        cmd + &format!(" --terms {}", self.terms_arg())
     }
 }
 
