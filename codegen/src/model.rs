@@ -27,8 +27,8 @@
 //! the state is carried to its end (`E^T` of the transported quantities). The backward kernel
 //! moves the loads beyond a segment to its start and projects them on its coordinates.
 //! Derivatives for the Jacobian are directional derivatives of these expressions (the chain
-//! rule through `z` written out with the rule above). The driver (`driver.tmpl`) runs the
-//! O(N) recursion over segments.
+//! rule through `z` written out with the rule above). The O(N) recursion over segments is
+//! hand-written in the root crate (`src/solver/recursion.rs`).
 
 use crate::sym::{directional, int, rat, var, Ex, Var, M3, V3};
 use symbolica::atom::Symbol;
