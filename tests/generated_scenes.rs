@@ -2,8 +2,9 @@
 //!
 //! Both solvers compute the same equations to ~1e-14 (tests/generated_agreement.rs), so IDA
 //! takes (nearly) the same steps; rounding differences can only change step-size decisions,
-//! and each run's global error is then of the order of the tolerances. The trajectories must
-//! agree within 100 rtol relative (plus 100 atol absolute) at the end of a short window.
+//! and each run's global error is then of the order of the tolerances. Measured at t = 0.02 s
+//! (relative to |q|): cantilever 2.3e-7 (0.23 rtol), long 1.2e-8, curly 3e-10, hanging 4e-10,
+//! wisp 1e-13. The trajectories must agree within 3 (rtol |q| + atol): 13 times the worst.
 
 use hairhandle::scene::Scene;
 use hairhandle::simulation::{StrandRun, Tolerances};
@@ -45,7 +46,7 @@ fn scenes_agree_with_handwritten() {
             .sum::<f64>()
             .sqrt();
         let norm: f64 = ends[1].iter().map(|b| b * b).sum::<f64>().sqrt();
-        let bound = 100.0 * tol.rtol * norm + 100.0 * tol.atol;
+        let bound = 3.0 * (tol.rtol * norm + tol.atol);
         eprintln!(
             "{}: |q_gen - q_hw| = {diff:.2e} (bound {bound:.2e}) at t = {t_end}",
             file.display()
