@@ -5,10 +5,9 @@
 //! Both compute the same discrete equations (`docs/discretisation.md`) with exact derivatives,
 //! by different algorithms (generated: Symbolica-derived per-segment kernels in the start
 //! frame, `f_m` family inputs; hand-written: Taylor jets and duals in the world frame). They
-//! agree up to rounding: the tolerance 1e-11 relative to the norm of each quantity leaves
-//! room for the cancellation in the largest terms (inertia against gravity, stiff elastic
-//! terms against small loads), which is a few hundred ulps at most in these states; a wrong
-//! term of any size relative to the others shows as 1e-3 or more.
+//! agree up to rounding: measured worst 5.6e-13 relative (a Jacobian of N = 2 with given
+//! lengths), residuals about 1e-14; the tolerance 1e-11 relative to the norm of each quantity
+//! is 18 times the worst. A wrong term of any size relative to the others shows as 1e-3 or more.
 
 use hairhandle::dynamics::{Handwritten, PointForce, StrandDynamics};
 use hairhandle::model::{HairType, StrandModel};
