@@ -10837,6 +10837,7 @@ impl crate::solver::Kernels for Set {
         key: crate::solver::spec::KernelKey { quadrature: 4, drag: true, rot_inertia: false, contact: false },
         state: 12,
         node: 3,
+        fwd_layout: crate::solver::FwdLayout { state: 6, length: 18, nodes: 19, node_f: 31, end_f: 71, inputs: 81, outputs: 20 },
         ops: &[("fwd", 1425), ("fwd_acc", 586), ("fwd_dk", 7922), ("fwd_jvp", 2460), ("bwd", 187), ("bwd_dk", 667), ("place", 58)],
         fwd: |p, o| fwd(p.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
         fwd_acc: |p, o| fwd_acc(p.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),

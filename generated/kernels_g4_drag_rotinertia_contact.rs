@@ -13551,6 +13551,7 @@ impl crate::solver::Kernels for Set {
         key: crate::solver::spec::KernelKey { quadrature: 4, drag: true, rot_inertia: true, contact: true },
         state: 15,
         node: 4,
+        fwd_layout: crate::solver::FwdLayout { state: 6, length: 21, nodes: 22, node_f: 38, end_f: 78, inputs: 88, outputs: 23 },
         ops: &[("fwd", 1905), ("fwd_acc", 741), ("fwd_dk", 10245), ("fwd_jvp", 2742), ("bwd", 187), ("bwd_dk", 667), ("place", 58), ("contact", 60), ("contact_dk", 170)],
         fwd: |p, o| fwd(p.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
         fwd_acc: |p, o| fwd_acc(p.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),

@@ -11386,6 +11386,7 @@ impl crate::solver::Kernels for Set {
         key: crate::solver::spec::KernelKey { quadrature: 4, drag: false, rot_inertia: false, contact: false },
         state: 12,
         node: 2,
+        fwd_layout: crate::solver::FwdLayout { state: 6, length: 18, nodes: 19, node_f: 27, end_f: 67, inputs: 77, outputs: 20 },
         ops: &[("fwd", 1513), ("fwd_acc", 586), ("fwd_dk", 8423), ("fwd_jvp", 2214), ("bwd", 187), ("bwd_dk", 667), ("place", 58)],
         fwd: |p, o| fwd(p.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),
         fwd_acc: |p, o| fwd_acc(p.try_into().expect("kernel layout"), o.try_into().expect("kernel layout")),

@@ -200,6 +200,13 @@ fn set_constant(key: &KernelKey, feat: &Features, stats: &[KernelStats]) -> Stri
     .unwrap();
     writeln!(s, "    state: {},", feat.state_width()).unwrap();
     writeln!(s, "    node: {},", feat.node_width()).unwrap();
+    let l = crate::model::fwd_layout(feat);
+    writeln!(
+        s,
+        "    fwd_layout: crate::solver::FwdLayout {{ state: {}, length: {}, nodes: {}, node_f: {}, end_f: {}, inputs: {}, outputs: {} }},",
+        l.state, l.length, l.nodes, l.node_f, l.end_f, l.inputs, l.outputs
+    )
+    .unwrap();
     let ops: Vec<String> = stats
         .iter()
         .map(|k| format!("(\"{}\", {})", k.name, k.ops.total()))

@@ -312,6 +312,47 @@ fn fwd_vars(feat: &Features) -> FwdVars {
     }
 }
 
+/// Offsets of the groups in the forward kernels' input `p` (the order of [`fwd_group`]),
+/// emitted with each kernel set so that the recursion fills `p` from the same definition.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FwdLayout {
+    /// Start of the segment's start state (after `k0 k1 k0' k1' k0'' k1''`).
+    pub state: usize,
+    /// The segment length `l`.
+    pub length: usize,
+    /// Start of the node constants (`G` nodes of [`Features::node_width`] each).
+    pub nodes: usize,
+    /// Start of the `f` families at the nodes (`G` x 10).
+    pub node_f: usize,
+    /// Start of the `f` family at the segment's end (10).
+    pub end_f: usize,
+    /// Length of `p`.
+    pub inputs: usize,
+    /// Outputs of `fwd`: own loads (8) and the end state.
+    pub outputs: usize,
+}
+
+/// The layout of `p` for `feat`, counted from the variables [`fwd_group`] lists.
+pub fn fwd_layout(feat: &Features) -> FwdLayout {
+    let fv = fwd_vars(feat);
+    let state = fv.coords.all().len();
+    let length = state + fv.state.len();
+    let nodes = length + 1;
+    let node_f = nodes + fv.nodes.iter().map(Vec::len).sum::<usize>();
+    let end_f = node_f + fv.node_pts.iter().map(|p| p.f.len()).sum::<usize>();
+    let inputs = end_f + fv.end.f.len();
+    debug_assert_eq!(inputs, fwd_group(&fv).vars.len());
+    FwdLayout {
+        state,
+        length,
+        nodes,
+        node_f,
+        end_f,
+        inputs,
+        outputs: 8 + fv.state.len(),
+    }
+}
+
 fn fwd_group(fv: &FwdVars) -> Group {
     let mut vars = fv.coords.all();
     vars.extend(fv.state.iter().cloned());

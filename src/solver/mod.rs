@@ -54,6 +54,8 @@ pub struct KernelSet {
     pub state: usize,
     /// Constants per Gauss node (local arclength, rhoA w, then nu w, rhoI w as present).
     pub node: usize,
+    /// Where each group sits in the forward kernels' input (from the derivation's own list).
+    pub fwd_layout: FwdLayout,
     /// Operations per call of each kernel (additions + multiplications + others).
     pub ops: &'static [(&'static str, usize)],
     /// Forward kernel: own loads of a segment and its end state.
@@ -72,6 +74,27 @@ pub struct KernelSet {
     pub place: Kernel,
     /// The contact kernels, in sets with the contact term.
     pub contact: Option<ContactKernels>,
+}
+
+/// Offsets of the groups in the forward kernels' input `p`: `k0 k1 k0' k1' k0'' k1''` from 0,
+/// then the start state, the length, the node constants, the node `f` families and the end
+/// `f` family (emitted by the generator from `codegen/src/model.rs`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FwdLayout {
+    /// Start of the segment's start state.
+    pub state: usize,
+    /// The segment length `l`.
+    pub length: usize,
+    /// Start of the node constants.
+    pub nodes: usize,
+    /// Start of the `f` families at the nodes.
+    pub node_f: usize,
+    /// Start of the `f` family at the segment's end.
+    pub end_f: usize,
+    /// Length of the input.
+    pub inputs: usize,
+    /// Outputs of `fwd`: own loads (8) and the end state.
+    pub outputs: usize,
 }
 
 /// The kernels of a point contact force.

@@ -35,9 +35,7 @@ const NC: usize = 3 + NF + 3;
 const NX: usize = 3 + NF;
 const NPL: usize = 24;
 
-/// Offsets of the forward kernel input `p`, in the order `codegen/src/model.rs` (`fwd_group`)
-/// declares its variables: `k0 k1 k0' k1' k0'' k1''`, start state, `l`, node constants, node
-/// `f` families, end `f` family.
+/// The widths and offsets of a kernel set's forward input, as the generator emitted them.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Layout {
     /// Forward state width.
@@ -59,23 +57,18 @@ pub(crate) struct Layout {
 
 impl Layout {
     const fn of(set: &KernelSet) -> Self {
-        let (s, nw, g) = (set.state, set.node, set.key.quadrature);
-        let p_s = 6;
-        let p_l = p_s + s;
-        let p_nd = p_l + 1;
-        let p_fam = p_nd + g * nw;
-        let p_fl = p_fam + g * NF;
+        let f = set.fwd_layout;
         Layout {
-            s,
-            nw,
-            g,
-            p_s,
-            p_l,
-            p_nd,
-            p_fam,
-            p_fl,
-            np: p_fl + NF,
-            no: 8 + s,
+            s: set.state,
+            nw: set.node,
+            g: set.key.quadrature,
+            p_s: f.state,
+            p_l: f.length,
+            p_nd: f.nodes,
+            p_fam: f.node_f,
+            p_fl: f.end_f,
+            np: f.inputs,
+            no: f.outputs,
         }
     }
 }
