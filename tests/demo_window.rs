@@ -1,5 +1,7 @@
 //! The demo's window under Xvfb: it opens, draws the wisp for a few frames and saves a
-//! screenshot in which the strands are visible. Skipped (with a note) without `xvfb-run`.
+//! screenshot in which the strands are visible. Without `xvfb-run` it fails and says so: the
+//! README's test command installs it (`.ci/setup`), so a missing one is a broken set-up, not
+//! a reason to pass.
 
 use std::process::Command;
 
@@ -8,10 +10,10 @@ const STRAND: [u8; 3] = [140, 90, 45];
 
 #[test]
 fn window_draws_the_strands() {
-    if Command::new("xvfb-run").arg("--help").output().is_err() {
-        println!("note: xvfb-run not found; window test skipped (CI installs xvfb)");
-        return;
-    }
+    assert!(
+        Command::new("xvfb-run").arg("--help").output().is_ok(),
+        "xvfb-run not found: run `bash .ci/setup` first (it installs xvfb and the X11/GL libraries)"
+    );
     let dir = tempfile::tempdir().unwrap();
     let shot = dir.path().join("shot.png");
     let o = Command::new("xvfb-run")
