@@ -263,13 +263,8 @@ fn extreme_scenes_within_the_limits_run_to_an_end() {
             continue;
         }
         let out_dir = tmp.path().join(name);
-        let args = [
-            path.as_os_str(),
-            "--out".as_ref(),
-            out_dir.as_os_str(),
-            "--solver".as_ref(),
-            "handwritten".as_ref(),
-        ];
+        // The default (generated) equations: every segment count has them.
+        let args = [path.as_os_str(), "--out".as_ref(), out_dir.as_os_str()];
         let Some(out) = simulate(&args, RUN_LIMIT) else {
             failures.push(format!("{name}: still running after {RUN_LIMIT:?}"));
             continue;
