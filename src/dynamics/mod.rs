@@ -5,9 +5,11 @@
 //! loop see only this trait. The equations are those of `docs/discretisation.md`.
 
 mod handwritten;
+mod load;
 mod problem;
 
 pub use handwritten::{energy, Energy, Handwritten};
+pub use load::{Load, NoLoad};
 pub use problem::{StartError, StrandProblem};
 
 use crate::model::kinematics;

@@ -1,29 +1,46 @@
-//! A strand's equations as an IDA problem, and consistent initial values.
+//! A strand's equations and its external load as an IDA problem, and consistent initial values.
 
+use super::load::{Load, NoLoad};
 use super::StrandDynamics;
 use crate::ida::{CallbackError, DaeProblem};
 use nalgebra::{DMatrix, DMatrixViewMut, DVector};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-/// Adapts any [`StrandDynamics`] to IDA's [`DaeProblem`].
-pub struct StrandProblem {
+/// One strand's IDA problem: any [`StrandDynamics`] and an external [`Load`] on it.
+pub struct StrandProblem<L: Load = NoLoad> {
     /// The equations.
     pub dynamics: Box<dyn StrandDynamics>,
+    /// The external load, applied before every evaluation.
+    pub load: L,
     jac: DMatrix<f64>,
     /// Once set, the residual fails, so that IDA returns within one evaluation.
     stop: Option<Arc<AtomicBool>>,
 }
 
 impl StrandProblem {
-    /// Wraps `dynamics`.
+    /// Wraps `dynamics`, with no external load.
     pub fn new(dynamics: Box<dyn StrandDynamics>) -> Self {
+        StrandProblem::with_load(dynamics, NoLoad)
+    }
+}
+
+impl<L: Load> StrandProblem<L> {
+    /// Wraps `dynamics` with `load` on it.
+    pub fn with_load(dynamics: Box<dyn StrandDynamics>, load: L) -> Self {
         let n = 2 * dynamics.model().dofs();
         StrandProblem {
             dynamics,
+            load,
             jac: DMatrix::zeros(n, n),
             stop: None,
         }
+    }
+
+    /// Sets the load for time `t` and state `y` on the equations (as every evaluation does),
+    /// e.g. before a consistent start at a discontinuity of the load.
+    pub fn apply_load(&mut self, t: f64, y: &[f64]) -> Result<(), super::ContactUnsupported> {
+        self.load.apply(t, y, &mut *self.dynamics)
     }
 
     /// Makes the residual fail (unrecoverably) once `stop` is set: a way to interrupt an
@@ -198,14 +215,14 @@ pub enum StartError {
     },
 }
 
-impl DaeProblem for StrandProblem {
+impl<L: Load> DaeProblem for StrandProblem<L> {
     fn len(&self) -> usize {
         self.jac.nrows()
     }
 
     fn residual(
         &mut self,
-        _t: f64,
+        t: f64,
         y: &[f64],
         yp: &[f64],
         res: &mut [f64],
@@ -213,6 +230,9 @@ impl DaeProblem for StrandProblem {
         if self.stopped() {
             return Err(CallbackError::Unrecoverable);
         }
+        // A refused load is a solver chosen without the contact term: a bug, stop cleanly.
+        self.apply_load(t, y)
+            .map_err(|_| CallbackError::Unrecoverable)?;
         self.dynamics.residual(y, yp, res);
         Ok(())
     }
@@ -223,13 +243,17 @@ impl DaeProblem for StrandProblem {
 
     fn jacobian(
         &mut self,
-        _t: f64,
+        t: f64,
         cj: f64,
         y: &[f64],
         yp: &[f64],
         mut jac: DMatrixViewMut<'_, f64>,
     ) -> Result<(), CallbackError> {
+        self.apply_load(t, y)
+            .map_err(|_| CallbackError::Unrecoverable)?;
         self.dynamics.jacobian(cj, y, yp, &mut self.jac);
+        self.load
+            .add_jacobian(y, &mut *self.dynamics, &mut self.jac);
         jac.copy_from(&self.jac);
         Ok(())
     }

@@ -17,14 +17,14 @@
 //! In effect the tooth carries the strand across and slides along it, which is what a comb does;
 //! what the user feels is the law on the tool velocity (see [`crate::interaction::haptic`]).
 
-use crate::dynamics::{ContactUnsupported, PointForce, StrandDynamics, StrandProblem};
+use crate::dynamics::{ContactUnsupported, Load, PointForce, StrandDynamics, StrandProblem};
 use crate::haptics::HapticCoefficients;
-use crate::ida::{CallbackError, DaeProblem, Ida, IdaError, IdaOptions, IdaStats, Tolerance};
+use crate::ida::{Ida, IdaError, IdaOptions, IdaStats, Tolerance};
 use crate::model::kinematics::{placement_at, segment_map, Placement};
 use crate::model::scalar::Dual;
 use crate::model::StrandModel;
 use crate::solver::SolverError;
-use nalgebra::{DMatrix, DMatrixViewMut, Matrix3, Point3, Vector3};
+use nalgebra::{DMatrix, Matrix3, Point3, Vector3};
 
 /// How the tool drives the strand it holds.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -102,91 +102,58 @@ pub fn contact_velocity(
     (vel, n)
 }
 
-/// The IDA problem: the strand's equations plus the tool coupling.
-struct CoupledProblem {
-    dynamics: Box<dyn StrandDynamics>,
+/// The tool coupled to the strand at the contact, as the strand's load.
+struct ToolCoupling {
     tool: Option<ToolSegment>,
-    jac: DMatrix<f64>,
+    /// Contact arclength and damping matrix of the last evaluation (for the Jacobian block).
+    last: Option<(f64, Matrix3<f64>)>,
     /// `J(s)` at the contact (3 x 2N scratch).
     point_jac: DMatrix<f64>,
     /// Last contact force evaluated (N, on the fibre), for display.
     force: Vector3<f64>,
 }
 
-impl CoupledProblem {
-    /// Sets the tool's force for time `t` and state `y`; returns the contact's arclength and
-    /// damping matrix. Fails (stopping IDA) if the solver has no contact term, which
-    /// [`CoupledStrand::new`] has already ruled out.
-    fn set_contact(
+impl Load for ToolCoupling {
+    /// Sets the tool's force for time `t` and state `y` (a solver without the contact term
+    /// fails here, which [`CoupledStrand::new`] has already ruled out).
+    fn apply(
         &mut self,
         t: f64,
         y: &[f64],
-    ) -> Result<Option<(f64, Matrix3<f64>)>, CallbackError> {
+        dynamics: &mut dyn StrandDynamics,
+    ) -> Result<(), ContactUnsupported> {
         let Some(tool) = self.tool else {
-            self.dynamics
-                .set_contact(None)
-                .map_err(|_| CallbackError::Unrecoverable)?;
-            return Ok(None);
+            self.last = None;
+            return dynamics.set_contact(None);
         };
         let n = y.len() / 2;
         let (s, v_tool, gain) = tool.at(t);
-        let (v_c, tangent) = contact_velocity(self.dynamics.model(), &y[..n], &y[n..], s);
+        let (v_c, tangent) = contact_velocity(dynamics.model(), &y[..n], &y[n..], s);
         let b = damping_matrix(&tool.coefficients, &tangent) * gain;
         let force = b * (v_tool - v_c);
         self.force = force;
-        self.dynamics
-            .set_contact(Some(PointForce { s, force }))
-            .map_err(|_| CallbackError::Unrecoverable)?;
-        Ok(Some((s, b)))
-    }
-}
-
-impl DaeProblem for CoupledProblem {
-    fn len(&self) -> usize {
-        self.jac.nrows()
+        self.last = Some((s, b));
+        dynamics.set_contact(Some(PointForce { s, force }))
     }
 
-    fn residual(
+    fn add_jacobian(
         &mut self,
-        t: f64,
         y: &[f64],
-        yp: &[f64],
-        res: &mut [f64],
-    ) -> Result<(), CallbackError> {
-        self.set_contact(t, y)?;
-        self.dynamics.residual(y, yp, res);
-        Ok(())
-    }
-
-    fn has_jacobian(&self) -> bool {
-        true
-    }
-
-    fn jacobian(
-        &mut self,
-        t: f64,
-        cj: f64,
-        y: &[f64],
-        yp: &[f64],
-        mut jac: DMatrixViewMut<'_, f64>,
-    ) -> Result<(), CallbackError> {
-        let coupling = self.set_contact(t, y)?;
-        self.dynamics.jacobian(cj, y, yp, &mut self.jac);
-        if let Some((s, b)) = coupling {
+        dynamics: &mut dyn StrandDynamics,
+        jac: &mut DMatrix<f64>,
+    ) {
+        if let Some((s, b)) = self.last {
             // The residual holds -J^T F with F = B (v_tool - J v): d/dv adds J^T B J. Its
             // dependence on q through J and n is left out; IDA's Newton iteration only needs an
             // approximate matrix, and B dominates this block.
             let n = y.len() / 2;
             // The solver's own J(s) (generated: O(N) kernels; hand-written: duals).
-            self.dynamics
-                .point_jacobian(&y[..n], s, &mut self.point_jac);
+            dynamics.point_jacobian(&y[..n], s, &mut self.point_jac);
             let j = &self.point_jac;
             let jbj = j.transpose() * b * j;
-            let mut block = self.jac.view_mut((n, n), (n, n));
+            let mut block = jac.view_mut((n, n), (n, n));
             block += jbj;
         }
-        jac.copy_from(&self.jac);
-        Ok(())
     }
 }
 
@@ -233,7 +200,7 @@ impl StrandShape {
 
 /// One strand under IDA with an optional tool coupling.
 pub struct CoupledStrand {
-    ida: Ida<CoupledProblem>,
+    ida: Ida<StrandProblem<ToolCoupling>>,
     dofs: usize,
     solver: String,
 }
@@ -286,19 +253,17 @@ impl CoupledStrand {
             force: Vector3::zeros(),
         }))?;
         dynamics.set_contact(None)?;
-        let mut start = StrandProblem::new(dynamics);
-        let (y, yp) = start
-            .consistent_start(&y)
-            .map_err(|e| IdaError::InvalidInput(e.to_string()))?;
-        let dynamics = start.dynamics;
         let name = dynamics.name();
-        let problem = CoupledProblem {
-            dynamics,
+        let free = ToolCoupling {
             tool: None,
-            jac: DMatrix::zeros(2 * dofs, 2 * dofs),
+            last: None,
             point_jac: DMatrix::zeros(3, dofs),
             force: Vector3::zeros(),
         };
+        let mut problem = StrandProblem::with_load(dynamics, free);
+        let (y, yp) = problem
+            .consistent_start(&y)
+            .map_err(|e| IdaError::InvalidInput(e.to_string()))?;
         let opts = IdaOptions {
             rtol,
             atol: Tolerance::Scalar(atol),
@@ -339,9 +304,9 @@ impl CoupledStrand {
             }
             self.ida.set_stop_time(t1)?;
         }
-        self.ida.problem_mut().tool = tool;
+        self.ida.problem_mut().load.tool = tool;
         if tool.is_none() {
-            self.ida.problem_mut().force = Vector3::zeros();
+            self.ida.problem_mut().load.force = Vector3::zeros();
         }
         self.ida.solve_to(t1)?;
         Ok(())
@@ -359,7 +324,7 @@ impl CoupledStrand {
 
     /// Last coupling force evaluated (N, on the fibre; zero when free).
     pub fn force(&self) -> Vector3<f64> {
-        self.ida.problem().force
+        self.ida.problem().load.force
     }
 
     /// IDA's counters since the start (or the last restart).

@@ -21,13 +21,13 @@
 
 use super::solver_error_kind;
 use crate::dynamics::{
-    energy, ContactUnsupported, Energy, PointForce, StrandDynamics, StrandProblem,
+    energy, ContactUnsupported, Energy, Load, PointForce, StrandDynamics, StrandProblem,
 };
-use crate::ida::{CallbackError, DaeProblem, Ida, IdaError, IdaOptions, IdaStats, Tolerance};
+use crate::ida::{Ida, IdaError, IdaOptions, IdaStats, Tolerance};
 use crate::model::kinematics::polyline;
 use crate::model::StrandModel;
 use crate::solver::{solver_for_needs, SolverKind};
-use nalgebra::{DMatrix, DMatrixViewMut, DVector, Vector3};
+use nalgebra::{DMatrix, DVector, Vector3};
 use std::time::Instant;
 
 /// Any curvature above this (rad/m, a radius of curvature of 1 um, 45 times below a hair's
@@ -425,58 +425,28 @@ impl Recorder<'_> {
     }
 }
 
-/// The IDA problem: a strand's equations with a contact set from the time of each call.
-struct ScriptedProblem {
-    inner: StrandProblem,
+/// The scripted contact as the strand's load: the script's force at the time of each
+/// evaluation (a step switches on once the integrator has restarted at its time).
+struct ScriptedLoad {
     script: Option<ContactScript>,
     switched: bool,
 }
 
-impl ScriptedProblem {
-    /// Sets the scripted contact for time `t` (the solver was chosen with the contact term
-    /// whenever a script is present, so a refusal is a bug: it stops IDA cleanly).
-    fn apply(&mut self, t: f64) -> Result<(), ContactUnsupported> {
+impl Load for ScriptedLoad {
+    fn apply(
+        &mut self,
+        t: f64,
+        _y: &[f64],
+        dynamics: &mut dyn StrandDynamics,
+    ) -> Result<(), ContactUnsupported> {
         if let Some(script) = self.script {
             let contact = match script {
                 ContactScript::Stroke { .. } => script.at(t),
                 ContactScript::Step { .. } => self.switched.then(|| script.switched_on()).flatten(),
             };
-            self.inner.dynamics.set_contact(contact)?;
+            dynamics.set_contact(contact)?;
         }
         Ok(())
-    }
-}
-
-impl DaeProblem for ScriptedProblem {
-    fn len(&self) -> usize {
-        self.inner.len()
-    }
-
-    fn residual(
-        &mut self,
-        t: f64,
-        y: &[f64],
-        yp: &[f64],
-        res: &mut [f64],
-    ) -> Result<(), CallbackError> {
-        self.apply(t).map_err(|_| CallbackError::Unrecoverable)?;
-        self.inner.residual(t, y, yp, res)
-    }
-
-    fn has_jacobian(&self) -> bool {
-        true
-    }
-
-    fn jacobian(
-        &mut self,
-        t: f64,
-        cj: f64,
-        y: &[f64],
-        yp: &[f64],
-        jac: DMatrixViewMut<'_, f64>,
-    ) -> Result<(), CallbackError> {
-        self.apply(t).map_err(|_| CallbackError::Unrecoverable)?;
-        self.inner.jacobian(t, cj, y, yp, jac)
     }
 }
 
@@ -561,17 +531,19 @@ fn run_ida(
     analytic: bool,
 ) -> Trajectory {
     let solver = dynamics.name();
-    let mut problem = ScriptedProblem {
-        inner: StrandProblem::new(dynamics),
-        script: spec.contact,
-        switched: false,
-    };
+    let mut problem = StrandProblem::with_load(
+        dynamics,
+        ScriptedLoad {
+            script: spec.contact,
+            switched: false,
+        },
+    );
     let switch = spec
         .contact
         .and_then(|c| c.switch_time())
         .filter(|&t| t < spec.duration);
     if switch.is_some_and(|t| t <= 0.0) {
-        problem.switched = true;
+        problem.load.switched = true;
     }
     let y0: Vec<f64> = spec.q0.iter().chain(&spec.v0).copied().collect();
     let mut rec = Recorder {
@@ -580,7 +552,7 @@ fn run_ida(
         out: Trajectory::empty(Outcome::Finished),
     };
     rec.out.solver = solver;
-    if let Err(e) = problem.apply(0.0) {
+    if let Err(e) = problem.apply_load(0.0, &y0) {
         rec.out.outcome = Outcome::Rejected {
             kind: "ContactUnsupported".into(),
             message: e.to_string(),
@@ -594,7 +566,7 @@ fn run_ida(
         };
         return rec.out;
     }
-    let (y0, yp0) = match problem.inner.consistent_start(&y0) {
+    let (y0, yp0) = match problem.consistent_start(&y0) {
         Ok(start) => start,
         Err(e) => {
             rec.out.outcome = Outcome::Rejected {
@@ -636,7 +608,10 @@ fn run_ida(
         }
     }
     let mut counters = Counters::default();
-    let fail = |e: IdaError, ida: &Ida<ScriptedProblem>, counters: &Counters| -> Outcome {
+    let fail = |e: IdaError,
+                ida: &Ida<StrandProblem<ScriptedLoad>>,
+                counters: &Counters|
+     -> Outcome {
         let t = ida.current_time();
         match &e {
             IdaError::Solver { name, .. } if name == "IDA_TOO_MUCH_WORK" => Outcome::StepBudget {
@@ -707,8 +682,8 @@ fn run_ida(
             };
             counters.add(&ida.stats());
             let problem = ida.problem_mut();
-            problem.switched = true;
-            if let Err(e) = problem.apply(ts) {
+            problem.load.switched = true;
+            if let Err(e) = problem.apply_load(ts, &y) {
                 outcome = Outcome::Failed {
                     t: ts,
                     kind: "ContactUnsupported".into(),
@@ -716,7 +691,7 @@ fn run_ida(
                 };
                 break 'run;
             }
-            let (y, yp) = match problem.inner.consistent_start(&y) {
+            let (y, yp) = match problem.consistent_start(&y) {
                 Ok(start) => start,
                 Err(e) => {
                     outcome = Outcome::Failed {

@@ -1,0 +1,50 @@
+//! Time-dependent external loads on a strand, as parts of its IDA problem.
+//!
+//! A load sets the point force the equations see (through [`StrandDynamics::set_contact`])
+//! for the time and state of each residual and Jacobian evaluation, and adds its own
+//! dependence on the state to the iteration matrix. With it, one [`super::StrandProblem`]
+//! serves a free strand ([`NoLoad`]), a scripted contact force (the reports) and the tool
+//! coupling (the haptic demo).
+
+use super::{ContactUnsupported, StrandDynamics};
+use nalgebra::DMatrix;
+
+/// An external load on one strand.
+pub trait Load: Send {
+    /// Sets the load on `dynamics` for time `t` (s) and state `y = (q, v)`; called before
+    /// every residual and Jacobian evaluation. Fails when the equations cannot take a point
+    /// force (a solver without the contact term).
+    fn apply(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        dynamics: &mut dyn StrandDynamics,
+    ) -> Result<(), ContactUnsupported>;
+
+    /// Adds the load's own derivatives `dF/dy + cj dF/dy'` to `jac`, after [`Load::apply`]
+    /// and the equations' Jacobian at the same `(t, y)`. A load that does not depend on the
+    /// state adds nothing (the default).
+    fn add_jacobian(
+        &mut self,
+        y: &[f64],
+        dynamics: &mut dyn StrandDynamics,
+        jac: &mut DMatrix<f64>,
+    ) {
+        let _ = (y, dynamics, jac);
+    }
+}
+
+/// No external load: the strand under gravity, drag and its own elasticity.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct NoLoad;
+
+impl Load for NoLoad {
+    fn apply(
+        &mut self,
+        _t: f64,
+        _y: &[f64],
+        _dynamics: &mut dyn StrandDynamics,
+    ) -> Result<(), ContactUnsupported> {
+        Ok(())
+    }
+}
