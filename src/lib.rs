@@ -1,11 +1,13 @@
 //! hairhandle: haptic hairstyling with Super-Helix hair strands.
 pub mod dynamics;
+#[cfg(feature = "plot")]
 pub mod font;
 pub mod haptics;
 pub mod ida;
 pub mod interaction;
 pub mod model;
 pub mod output;
+#[cfg(feature = "report")]
 pub mod report;
 pub mod scene;
 pub mod simulation;

@@ -499,6 +499,7 @@ proptest! {
 fn devices_are_send() {
     fn assert_send<T: Send>() {}
     assert_send::<SafeDevice<hairhandle::haptics::DhdDevice>>();
+    #[cfg(feature = "hid")]
     assert_send::<SafeDevice<hairhandle::haptics::SpaceMouse>>();
     assert_send::<SafeDevice<hairhandle::haptics::VirtualDevice>>();
     assert_send::<SafeDevice<hairhandle::haptics::ReplayDevice>>();

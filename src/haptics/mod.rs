@@ -19,6 +19,7 @@ mod device;
 #[allow(unsafe_code)]
 mod dhd;
 mod force;
+#[cfg(feature = "hid")]
 mod hid;
 mod recording_device;
 mod safety;
@@ -35,6 +36,7 @@ pub use self::device::{
 };
 pub use self::dhd::{DhdDevice, DhdOptions, DHD_LIB_ENV};
 pub use self::force::{haptic_force, split_velocity, ForceSplit, HapticCoefficients};
+#[cfg(feature = "hid")]
 pub use self::hid::{
     list_hid_devices, HidDeviceSummary, SpaceMouse, SpaceMouseReport, SPACE_MOUSE_VENDORS,
 };
