@@ -1,7 +1,7 @@
 //! Integrating strands with IDA: start from consistent values, advance, observe.
 
 use crate::dynamics::{energy, Energy, StrandDynamics, StrandProblem};
-use crate::ida::{Ida, IdaError, IdaOptions, IdaStats, Tolerance};
+use crate::ida::{Ida, IdaError, IdaFlag, IdaOptions, IdaStats, Tolerance};
 use nalgebra::Vector3;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -177,8 +177,10 @@ impl StrandRun {
                 Err(FrameError::Interrupted { target: t, reached })
             }
             Err(IdaError::Solver {
-                name, t: reached, ..
-            }) if name == "IDA_TOO_MUCH_WORK" => Err(FrameError::StepBudget {
+                flag: IdaFlag::TooMuchWork,
+                t: reached,
+                ..
+            }) => Err(FrameError::StepBudget {
                 budget,
                 target: t,
                 reached,

@@ -3,7 +3,7 @@
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use hairhandle::ida::{CallbackError, DaeProblem, Ida, IdaError, IdaOptions};
+use hairhandle::ida::{CallbackError, DaeProblem, Ida, IdaError, IdaFlag, IdaOptions};
 use nalgebra::DMatrixViewMut;
 
 /// y' = -y, with configurable misbehaviour.
@@ -74,17 +74,17 @@ fn faulty(problem: Faulty) -> Ida<Faulty> {
     Ida::new(problem, 0.0, &[1.0], &[-1.0], &IdaOptions::default()).unwrap()
 }
 
-fn solver_error(result: Result<impl std::fmt::Debug, IdaError>) -> (String, f64, String) {
+fn solver_error(result: Result<impl std::fmt::Debug, IdaError>) -> (IdaFlag, f64, String) {
     match result {
         Err(IdaError::Solver {
-            name,
+            flag,
             function,
             t,
             message,
             ..
         }) => {
             assert_eq!(function, "IDASolve");
-            (name, t, message)
+            (flag, t, message)
         }
         other => panic!("expected a solver error, got {other:?}"),
     }
@@ -96,15 +96,15 @@ fn nan_residual_forever_is_an_error_not_a_hang() {
         nan_after: Some(-1.0),
         ..Default::default()
     });
-    let (name, t, message) = solver_error(ida.solve_to(1.0));
+    let (flag, t, message) = solver_error(ida.solve_to(1.0));
     println!(
-        "{name} at t = {t}: {message}; {} residual calls",
+        "{flag} at t = {t}: {message}; {} residual calls",
         ida.problem().calls
     );
     // Every residual is recoverable-failed, so IDA shrinks h until its retry limits stop it.
     assert!(
-        ["IDA_REP_RES_ERR", "IDA_CONV_FAIL", "IDA_ERR_FAIL"].contains(&name.as_str()),
-        "{name}"
+        [IdaFlag::RepResErr, IdaFlag::ConvFail, IdaFlag::ErrFail].contains(&flag),
+        "{flag}"
     );
     assert_eq!(t, 0.0, "no step can succeed");
     assert!(
@@ -120,8 +120,8 @@ fn nan_after_some_time_reports_where_it_failed() {
         nan_after: Some(0.5),
         ..Default::default()
     });
-    let (name, t, _) = solver_error(ida.solve_to(1.0));
-    assert!(t <= 0.5 && t > 0.3, "{name} at t = {t}");
+    let (flag, t, _) = solver_error(ida.solve_to(1.0));
+    assert!(t <= 0.5 && t > 0.3, "{flag} at t = {t}");
     // The output buffers hold the last good state.
     let s = ida.state();
     assert_eq!(s.t, t);
@@ -134,17 +134,19 @@ fn callback_errors_map_to_flags() {
         fail_after: Some((0.2, CallbackError::Unrecoverable)),
         ..Default::default()
     };
-    let (name, t, _) = solver_error(faulty(unrecoverable).solve_to(1.0));
-    assert_eq!(name, "IDA_RES_FAIL");
+    let (flag, t, _) = solver_error(faulty(unrecoverable).solve_to(1.0));
+    assert_eq!(flag, IdaFlag::ResFail);
+    assert_eq!(flag.name(), "IDA_RES_FAIL");
     assert!(t <= 0.2);
 
     let recoverable = Faulty {
         fail_after: Some((0.2, CallbackError::Recoverable)),
         ..Default::default()
     };
-    let (name, _, _) = solver_error(faulty(recoverable).solve_to(1.0));
+    let (flag, _, _) = solver_error(faulty(recoverable).solve_to(1.0));
     assert_ne!(
-        name, "IDA_RES_FAIL",
+        flag,
+        IdaFlag::ResFail,
         "recoverable failures are retried first"
     );
 
@@ -152,8 +154,8 @@ fn callback_errors_map_to_flags() {
         jacobian_fails: true,
         ..Default::default()
     };
-    let (name, t, _) = solver_error(faulty(jac).solve_to(1.0));
-    println!("recoverable jacobian failure: {name} at {t}");
+    let (flag, t, _) = solver_error(faulty(jac).solve_to(1.0));
+    println!("recoverable jacobian failure: {flag} at {t}");
     assert_eq!(t, 0.0);
 }
 
@@ -223,8 +225,8 @@ fn sundials_detected_errors_carry_its_message() {
     let mut ida = Ida::new(Faulty::default(), 0.0, &[0.0], &[0.0], &opts).unwrap();
     let err = ida.solve_to(1.0).unwrap_err();
     println!("{err}");
-    let (name, _, message) = solver_error(Err::<(), _>(err));
-    assert_eq!(name, "IDA_ILL_INPUT");
+    let (flag, _, message) = solver_error(Err::<(), _>(err));
+    assert_eq!(flag, IdaFlag::IllInput);
     assert!(message.contains("ewt"), "{message}");
 
     // Interpolating outside the last step.
@@ -232,12 +234,13 @@ fn sundials_detected_errors_carry_its_message() {
     ida.solve_to(1.0).unwrap();
     match ida.interpolate(-5.0) {
         Err(IdaError::Solver {
-            name,
+            flag,
             function: "IDAGetDky",
             message,
             ..
         }) => {
-            assert_eq!(name, "IDA_BAD_T", "{message}");
+            assert_eq!(flag, IdaFlag::BadT, "{message}");
+            assert_eq!(flag.code(), -26);
         }
         other => panic!("expected IDA_BAD_T, got {other:?}"),
     }

@@ -1,7 +1,7 @@
 //! IDA on the scalar linear ODE y' = -lambda y, written as the DAE F = y' + lambda y = 0,
 //! against its closed form y(t) = y0 exp(-lambda t).
 
-use hairhandle::ida::{CallbackError, DaeProblem, Ida, IdaOptions, Tolerance};
+use hairhandle::ida::{CallbackError, DaeProblem, Ida, IdaFlag, IdaOptions, Tolerance};
 use nalgebra::DMatrixViewMut;
 
 struct Decay {
@@ -267,9 +267,9 @@ fn max_order_and_max_steps() {
     let mut ida = Ida::new(problem, 0.0, &[1.0], &[-LAMBDA], &opts).unwrap();
     match ida.solve_to(3.0) {
         Err(hairhandle::ida::IdaError::Solver {
-            name, function, t, ..
+            flag, function, t, ..
         }) => {
-            assert_eq!((name.as_str(), function), ("IDA_TOO_MUCH_WORK", "IDASolve"));
+            assert_eq!((flag, function), (IdaFlag::TooMuchWork, "IDASolve"));
             assert!(t > 0.0 && t < 3.0, "t = {t}");
         }
         other => panic!("expected IDA_TOO_MUCH_WORK, got {other:?}"),

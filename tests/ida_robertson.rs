@@ -204,8 +204,8 @@ fn difference_quotient_jacobian_stalls_later_as_a_typed_error() {
     let mut ida = Ida::new(problem, 0.0, &[1.0, 0.0, 0.0], &[-0.04, 0.04, 0.0], &opts).unwrap();
     let err = (0..12).find_map(|k| ida.solve_to(0.4 * 10f64.powi(k)).err());
     match err {
-        Some(hairhandle::ida::IdaError::Solver { name, t, .. }) => {
-            assert_eq!(name, "IDA_TOO_MUCH_WORK");
+        Some(hairhandle::ida::IdaError::Solver { flag, t, .. }) => {
+            assert_eq!(flag, hairhandle::ida::IdaFlag::TooMuchWork);
             assert!(t > 4e5 && t < 4e7, "t = {t}");
         }
         other => panic!("expected IDA_TOO_MUCH_WORK, got {other:?}"),

@@ -27,7 +27,8 @@
 //! Design (see `shared/design/style-anchors.md`, section 3):
 //! - every SUNDIALS object is owned by an RAII newtype whose only job is `Drop` (`handles.rs`);
 //! - every return flag goes through one `check` helper (`error.rs`) and becomes an
-//!   [`IdaError`] carrying the raw flag, its SUNDIALS name and the message SUNDIALS produced;
+//!   [`IdaError`] carrying the typed flag ([`IdaFlag`], which also gives its SUNDIALS name)
+//!   and the message SUNDIALS produced;
 //! - SUNDIALS' default error handler (which prints to stderr) is replaced by one that only
 //!   records the message, so failures surface as typed errors and nothing is printed;
 //! - user callbacks run inside `catch_unwind` (`callbacks.rs`); a panic is stored, IDA is told
@@ -44,7 +45,7 @@ mod output;
 mod problem;
 mod solver;
 
-pub use self::error::IdaError;
+pub use self::error::{IdaError, IdaFlag, IdaLsFlag};
 pub use self::options::{IdaOptions, Tolerance};
 pub use self::output::{IdaStats, State};
 pub use self::problem::{CallbackError, DaeProblem};

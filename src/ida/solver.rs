@@ -16,7 +16,7 @@ use super::{DaeProblem, IdaError, IdaOptions, IdaStats, State, Tolerance};
 /// are available through [`interpolate`](Ida::interpolate).
 ///
 /// Errors from user callbacks reach the caller as [`IdaError::Solver`] (`IDA_RES_FAIL`,
-/// `IDA_LSETUP_FAIL`, ...); a panic in a callback is resumed in the calling method, after
+/// `IDA_LSETUP_FAIL`, ..., see [`IdaFlag`](super::IdaFlag)); a panic in a callback is resumed in the calling method, after
 /// which the integrator is still safe to drop (or to use again).
 pub struct Ida<P: DaeProblem> {
     // Fields drop in declaration order:

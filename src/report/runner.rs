@@ -23,7 +23,9 @@ use super::solver_error_kind;
 use crate::dynamics::{
     energy, ContactUnsupported, Energy, PointForce, StrandDynamics, StrandProblem,
 };
-use crate::ida::{CallbackError, DaeProblem, Ida, IdaError, IdaOptions, IdaStats, Tolerance};
+use crate::ida::{
+    CallbackError, DaeProblem, Ida, IdaError, IdaFlag, IdaOptions, IdaStats, Tolerance,
+};
 use crate::model::kinematics::polyline;
 use crate::model::StrandModel;
 use crate::solver::{solver_for_needs, SolverKind};
@@ -483,7 +485,7 @@ impl DaeProblem for ScriptedProblem {
 /// The kind of a typed IDA error: its SUNDIALS name, or the variant.
 pub fn ida_error_kind(e: &IdaError) -> String {
     match e {
-        IdaError::Solver { name, .. } => name.clone(),
+        IdaError::Solver { flag, .. } => flag.name().into_owned(),
         IdaError::InvalidInput(_) => "InvalidInput".into(),
         IdaError::NullPointer { .. } => "NullPointer".into(),
     }
@@ -639,7 +641,10 @@ fn run_ida(
     let fail = |e: IdaError, ida: &Ida<ScriptedProblem>, counters: &Counters| -> Outcome {
         let t = ida.current_time();
         match &e {
-            IdaError::Solver { name, .. } if name == "IDA_TOO_MUCH_WORK" => Outcome::StepBudget {
+            IdaError::Solver {
+                flag: IdaFlag::TooMuchWork,
+                ..
+            } => Outcome::StepBudget {
                 t,
                 steps: counters.steps + ida.stats().steps,
             },
