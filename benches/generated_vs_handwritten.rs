@@ -143,11 +143,11 @@ fn ida_steps(c: &mut Criterion, label: &str, n: usize, full: bool) {
         };
         // The same work for both: counters of one batch, for the README.
         let mut probe = make();
-        let before = probe.stats();
+        let before = probe.stats().expect("stats");
         for _ in 0..STEPS {
             probe.step(10.0).expect("step");
         }
-        let after = probe.stats();
+        let after = probe.stats().expect("stats");
         eprintln!(
             "ida {which} N={label}: per {STEPS} steps {} residuals, {} Jacobians, h = {:.2e} s",
             after.residual_evals - before.residual_evals,

@@ -201,8 +201,8 @@ impl StrandRun {
         self.ida.state().y.split_at(self.dofs)
     }
 
-    /// IDA's counters.
-    pub fn stats(&self) -> IdaStats {
+    /// IDA's counters, or the error of a getter that could not read one.
+    pub fn stats(&self) -> Result<IdaStats, IdaError> {
         self.ida.stats()
     }
 

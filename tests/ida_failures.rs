@@ -183,7 +183,7 @@ fn after_a_resumed_panic_the_integrator_can_go_on_and_be_dropped() {
     // The output buffers hold the last good step, as after any failed solve.
     let s = ida.state();
     assert!(
-        s.t > 0.0 && s.t < 1.0 && s.t == ida.current_time(),
+        s.t > 0.0 && s.t < 1.0 && s.t == ida.current_time().unwrap(),
         "t = {}",
         s.t
     );
@@ -192,7 +192,7 @@ fn after_a_resumed_panic_the_integrator_can_go_on_and_be_dropped() {
     // integration resumes from the last good step.
     let s = ida.solve_to(1.0).unwrap();
     assert!((s.y[0] - (-1.0f64).exp()).abs() < 1e-4, "{}", s.y[0]);
-    assert!(ida.stats().steps > 0);
+    assert!(ida.stats().unwrap().steps > 0);
     drop(ida);
 }
 

@@ -80,7 +80,7 @@ fn calc_ic_repairs_inconsistent_start_and_solution_matches_closed_form() {
         }
         println!(
             "analytic = {analytic}: max |y1 - sin t| = {worst:e}, {:?}",
-            ida.stats()
+            ida.stats().unwrap()
         );
         // Absolute error of an O(1) solution after ~370 steps, each with a local error below
         // ~rtol; the errors of a periodic integrand largely cancel (measured 8e-9).

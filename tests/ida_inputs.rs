@@ -209,7 +209,7 @@ fn output_times() {
     assert_mentions(&invalid(ida.step(0.0)), &["t_out = 0"]);
     assert_mentions(&invalid(ida.calc_ic(&[true, true], 0.0)), &["t_first = 0"]);
     // Nothing above reached IDA.
-    assert_eq!(ida.stats().steps, 0);
+    assert_eq!(ida.stats().unwrap().steps, 0);
 
     ida.solve_to(1.0).unwrap();
     assert_mentions(&invalid(ida.solve_to(1.0)), &["t_out = 1", "equals"]);
@@ -223,7 +223,7 @@ fn output_times() {
         ],
     );
     // Within the last step, interpolation serves earlier times.
-    let t_back = ida.current_time() - 0.5 * ida.stats().last_step;
+    let t_back = ida.current_time().unwrap() - 0.5 * ida.stats().unwrap().last_step;
     let s = ida.interpolate(t_back).unwrap();
     assert!((s.y[0] - (-t_back).exp()).abs() < 1e-4);
     // The failed calls left the integrator usable.

@@ -105,7 +105,7 @@ fn analytic_jacobian_replaces_difference_quotients() {
     let mut an = decay(true, 1e-6);
     dq.solve_to(3.0).unwrap();
     an.solve_to(3.0).unwrap();
-    let (dq, an) = (dq.stats(), an.stats());
+    let (dq, an) = (dq.stats().unwrap(), an.stats().unwrap());
     assert!(dq.jacobian_residual_evals > 0, "{dq:?}");
     assert_eq!(an.jacobian_residual_evals, 0, "{an:?}");
     assert!(an.jacobian_evals > 0, "{an:?}");
@@ -114,9 +114,9 @@ fn analytic_jacobian_replaces_difference_quotients() {
 #[test]
 fn stats_are_populated() {
     let mut ida = decay(false, 1e-6);
-    assert_eq!(ida.stats().steps, 0);
+    assert_eq!(ida.stats().unwrap().steps, 0);
     ida.solve_to(1.0).unwrap();
-    let s = ida.stats();
+    let s = ida.stats().unwrap();
     println!("{s:?}");
     assert!(s.steps > 10, "{s:?}");
     assert!(
@@ -130,7 +130,7 @@ fn stats_are_populated() {
     assert!((1..=5).contains(&s.last_order), "{s:?}");
     // IDA steps past t_out and interpolates back.
     assert!(
-        s.current_time >= 1.0 && s.current_time == ida.current_time(),
+        s.current_time >= 1.0 && s.current_time == ida.current_time().unwrap(),
         "{s:?}"
     );
 }
@@ -141,9 +141,9 @@ fn one_step_mode_with_interpolation_and_stop_time() {
     // The real-time pattern of `Ida::step`: step past each frame time, interpolate back.
     for frame in 1..=10 {
         let t_frame = 0.1 * frame as f64;
-        while ida.current_time() < t_frame {
+        while ida.current_time().unwrap() < t_frame {
             let s = ida.step(t_frame).unwrap();
-            assert!(s.t > 0.0 && s.t == ida.current_time());
+            assert!(s.t > 0.0 && s.t == ida.current_time().unwrap());
         }
         let s = ida.interpolate(t_frame).unwrap();
         assert_eq!(s.t, t_frame);
@@ -155,10 +155,10 @@ fn one_step_mode_with_interpolation_and_stop_time() {
             s.y[0]
         );
     }
-    assert!(ida.stats().steps > 10);
+    assert!(ida.stats().unwrap().steps > 10);
 
     // A stop time makes one-step mode land exactly on it.
-    let t_stop = ida.current_time() + 0.3;
+    let t_stop = ida.current_time().unwrap() + 0.3;
     ida.set_stop_time(t_stop).unwrap();
     while ida.state().t < t_stop {
         ida.step(10.0).unwrap();
@@ -188,11 +188,11 @@ fn backward_integration() {
 fn reinit_and_problem_mut() {
     let mut ida = decay(false, 1e-8);
     ida.solve_to(2.0).unwrap();
-    let before = ida.stats().steps;
+    let before = ida.stats().unwrap().steps;
     // New parameter and initial value: y(t) = 3 exp(-0.5 t), now from t = 1.
     ida.problem_mut().lambda = 0.5;
     ida.reinit(1.0, &[3.0], &[-1.5]).unwrap();
-    assert_eq!(ida.stats().steps, 0, "reinit resets the counters");
+    assert_eq!(ida.stats().unwrap().steps, 0, "reinit resets the counters");
     assert_eq!(ida.state().t, 1.0);
     let s = ida.solve_to(2.0).unwrap();
     let exact = 3.0 * (-0.5f64).exp();
@@ -201,7 +201,7 @@ fn reinit_and_problem_mut() {
         "{} vs {exact}",
         s.y[0]
     );
-    assert!(ida.stats().steps > 0 && before > 0);
+    assert!(ida.stats().unwrap().steps > 0 && before > 0);
     assert_eq!(ida.problem().lambda, 0.5);
 }
 
@@ -228,7 +228,7 @@ fn vector_tolerances_and_step_options() {
         "{}",
         s.y[0]
     );
-    let st = ida.stats();
+    let st = ida.stats().unwrap();
     assert!(st.steps >= 100, "max_step 0.01 over t in [0, 1]: {st:?}");
     assert!(
         st.jacobian_residual_evals > 0,
@@ -237,7 +237,11 @@ fn vector_tolerances_and_step_options() {
     // Without the cap IDA's own choice at rtol 1e-6 is about 0.05 (see `stats_are_populated`).
     ida.set_max_step(f64::INFINITY).unwrap();
     ida.solve_to(3.0).unwrap();
-    assert!(ida.stats().last_step > 0.01, "{:?}", ida.stats());
+    assert!(
+        ida.stats().unwrap().last_step > 0.01,
+        "{:?}",
+        ida.stats().unwrap()
+    );
 }
 
 #[test]
@@ -253,7 +257,11 @@ fn max_order_and_max_steps() {
     let mut ida = Ida::new(problem, 0.0, &[1.0], &[-LAMBDA], &opts).unwrap();
     for k in 1..=10 {
         ida.solve_to(0.1 * k as f64).unwrap();
-        assert!(ida.stats().last_order <= 2, "{:?}", ida.stats());
+        assert!(
+            ida.stats().unwrap().last_order <= 2,
+            "{:?}",
+            ida.stats().unwrap()
+        );
     }
 
     let opts = IdaOptions {
@@ -274,9 +282,9 @@ fn max_order_and_max_steps() {
         }
         other => panic!("expected IDA_TOO_MUCH_WORK, got {other:?}"),
     }
-    assert_eq!(ida.stats().steps, 5);
+    assert_eq!(ida.stats().unwrap().steps, 5);
     // The state is left at the last step reached, and integration can go on, 5 steps a call.
-    assert_eq!(ida.state().t, ida.current_time());
+    assert_eq!(ida.state().t, ida.current_time().unwrap());
     let mut calls = 1;
     while ida.solve_to(3.0).is_err() {
         calls += 1;

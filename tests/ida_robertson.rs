@@ -111,7 +111,7 @@ fn run(analytic: bool, t_end: f64) -> (Vec<f64>, Vec<i64>, Ida<Robertson>) {
         .take_while(|&t| t <= t_end)
     {
         let y = ida.solve_to(t).unwrap().y.to_vec();
-        steps.push(ida.stats().steps);
+        steps.push(ida.stats().unwrap().steps);
         // The algebraic equation holds to Newton accuracy, far below atol.
         assert!(
             (y.iter().sum::<f64>() - 1.0).abs() < 1e-10,
@@ -145,7 +145,7 @@ fn analytic_jacobian_reproduces_published_output() {
     assert!(e < 1.0, "weighted error at 4e10: {e}");
     // The published "Final Run Statistics": steps, residual evaluations (nre + nreLS),
     // Jacobian evaluations, nonlinear iterations, error test and convergence failures.
-    let s = ida.stats();
+    let s = ida.stats().unwrap();
     let published = (362, 537, 60, 537, 15, 5);
     let ours = (
         s.steps,
@@ -164,7 +164,7 @@ fn analytic_jacobian_reproduces_published_output() {
 fn difference_quotient_jacobian_agrees_but_costs_more() {
     let (dq_errors, _, dq) = run(false, 4e5);
     let (_, _, an) = run(true, 4e5);
-    let (dq, an) = (dq.stats(), an.stats());
+    let (dq, an) = (dq.stats().unwrap(), an.stats().unwrap());
     println!("weighted errors vs published: {dq_errors:?}");
     println!("difference quotients: {dq:?}\nanalytic:             {an:?}");
     // A different Jacobian gives a different step sequence, hence an independent numerical

@@ -220,7 +220,7 @@ fn straight_release_and_very_curly_strands_run_without_failures() {
         // centimetres in 0.2 s, the stiff 1.9 mm-radius helix sags by a few tenths of a mm.
         let moved = (run.centreline(1).last().unwrap() - tip0).norm();
         assert!(moved > min_move, "{name}: tip moved only {moved:e} m");
-        let s = run.stats();
+        let s = run.stats().unwrap();
         println!(
             "{name}: {} steps, {} error-test and {} convergence failures",
             s.steps, s.error_test_fails, s.nonlinear_conv_fails

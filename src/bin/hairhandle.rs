@@ -185,7 +185,7 @@ fn simulate(
             model.segments(),
             name,
             run.energy().total(),
-            &run.stats(),
+            &run.stats()?,
         ));
         runs.push(run);
     }
@@ -245,7 +245,7 @@ fn simulate(
         for ((s, run), e) in summary.strands.iter_mut().zip(&runs).zip(&frame_energies) {
             s.energy_final = *e;
             s.energy_max_change = s.energy_max_change.max((e - s.energy_initial).abs());
-            s.set_stats(&run.stats());
+            s.set_stats(&run.stats()?);
         }
         summary.t_end = t;
         summary.frames = frame + 1;

@@ -28,7 +28,8 @@
 //! - every SUNDIALS object is owned by an RAII newtype whose only job is `Drop` (`handles.rs`);
 //! - every return flag goes through one `check` helper (`error.rs`) and becomes an
 //!   [`IdaError`] carrying the typed flag ([`IdaFlag`], which also gives its SUNDIALS name)
-//!   and the message SUNDIALS produced;
+//!   and the message SUNDIALS produced; that includes the getters behind [`Ida::stats`], so
+//!   a counter that cannot be read is an error, never a 0;
 //! - SUNDIALS' default error handler (which prints to stderr) is replaced by one that only
 //!   records the message, so failures surface as typed errors and nothing is printed;
 //! - user callbacks run inside `catch_unwind` (`callbacks.rs`); a panic is stored, IDA is told

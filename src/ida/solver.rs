@@ -295,7 +295,7 @@ impl<P: DaeProblem> Ida<P> {
     /// Takes one internal step towards `t_out` (`IDA_ONE_STEP`) and returns the solution at
     /// the step's end, which may lie beyond `t_out` unless a stop time is set.
     ///
-    /// For real-time use, per frame: `while ida.current_time() < t_frame { ida.step(t_frame)?; }`
+    /// For real-time use, per frame: `while ida.current_time()? < t_frame { ida.step(t_frame)?; }`
     /// (checking a time budget between steps if needed), then
     /// [`interpolate`](Ida::interpolate) at `t_frame`.
     pub fn step(&mut self, t_out: f64) -> Result<State<'_>, IdaError> {
@@ -303,7 +303,7 @@ impl<P: DaeProblem> Ida<P> {
     }
 
     /// The solution at `t` interpolated from IDA's history (`IDAGetDky`); `t` must lie within
-    /// the last step, `[current_time() - last_step, current_time()]`.
+    /// the last step, `[current_time - last_step, current_time]` (see [`stats`](Ida::stats)).
     pub fn interpolate(&mut self, t: f64) -> Result<State<'_>, IdaError> {
         if !t.is_finite() {
             return Err(IdaError::InvalidInput(format!("t = {t} must be finite")));
@@ -377,53 +377,50 @@ impl<P: DaeProblem> Ida<P> {
 
     /// IDA's internal time `t_n` (`IDAGetCurrentTime`); after [`solve_to`](Ida::solve_to) it
     /// may lie beyond the returned time.
-    pub fn current_time(&self) -> f64 {
-        self.stats().current_time
+    pub fn current_time(&self) -> Result<f64, IdaError> {
+        self.get(sys::IDAGetCurrentTime, "IDAGetCurrentTime")
     }
 
     /// Counters and step sizes since [`new`](Ida::new) or the last [`reinit`](Ida::reinit).
     ///
-    /// The getters cannot fail on a constructed integrator (they only reject null memory);
-    /// should one fail anyway its field keeps its default.
-    pub fn stats(&self) -> IdaStats {
+    /// Every getter's flag is checked: a value that cannot be read is an error, not a 0 or a
+    /// NaN that would look like data. (On a constructed integrator the getters only reject
+    /// null memory or a missing linear solver, which `new` excludes.)
+    pub fn stats(&self) -> Result<IdaStats, IdaError> {
         type LongGetter = unsafe extern "C" fn(*mut c_void, *mut c_long) -> c_int;
-        type RealGetter = unsafe extern "C" fn(*mut c_void, *mut f64) -> c_int;
-        let m = self.mem.raw();
         #[allow(clippy::useless_conversion)] // c_long is i32 on Windows, i64 here.
-        let long = |get: LongGetter, name| {
-            let mut v: c_long = 0;
-            // SAFETY: live memory (with a linear solver attached) and a valid out-pointer.
-            let flag = unsafe { get(m, &mut v) };
-            self.check(flag, name).map_or(0, |()| i64::from(v))
-        };
-        let real = |get: RealGetter, name| {
-            let mut v = 0.0;
-            // SAFETY: as above.
-            let flag = unsafe { get(m, &mut v) };
-            self.check(flag, name).map_or(f64::NAN, |()| v)
-        };
-        let mut last_order: c_int = 0;
-        // SAFETY: as above.
-        let flag = unsafe { sys::IDAGetLastOrder(m, &mut last_order) };
-        IdaStats {
-            steps: long(sys::IDAGetNumSteps, "IDAGetNumSteps"),
-            residual_evals: long(sys::IDAGetNumResEvals, "IDAGetNumResEvals"),
-            jacobian_residual_evals: long(sys::IDAGetNumLinResEvals, "IDAGetNumLinResEvals"),
-            jacobian_evals: long(sys::IDAGetNumJacEvals, "IDAGetNumJacEvals"),
-            linear_setups: long(sys::IDAGetNumLinSolvSetups, "IDAGetNumLinSolvSetups"),
-            error_test_fails: long(sys::IDAGetNumErrTestFails, "IDAGetNumErrTestFails"),
-            nonlinear_iters: long(sys::IDAGetNumNonlinSolvIters, "IDAGetNumNonlinSolvIters"),
+        let long = |get: LongGetter, name| self.get(get, name).map(i64::from);
+        Ok(IdaStats {
+            steps: long(sys::IDAGetNumSteps, "IDAGetNumSteps")?,
+            residual_evals: long(sys::IDAGetNumResEvals, "IDAGetNumResEvals")?,
+            jacobian_residual_evals: long(sys::IDAGetNumLinResEvals, "IDAGetNumLinResEvals")?,
+            jacobian_evals: long(sys::IDAGetNumJacEvals, "IDAGetNumJacEvals")?,
+            linear_setups: long(sys::IDAGetNumLinSolvSetups, "IDAGetNumLinSolvSetups")?,
+            error_test_fails: long(sys::IDAGetNumErrTestFails, "IDAGetNumErrTestFails")?,
+            nonlinear_iters: long(sys::IDAGetNumNonlinSolvIters, "IDAGetNumNonlinSolvIters")?,
             nonlinear_conv_fails: long(
                 sys::IDAGetNumNonlinSolvConvFails,
                 "IDAGetNumNonlinSolvConvFails",
-            ),
-            last_step: real(sys::IDAGetLastStep, "IDAGetLastStep"),
-            current_step: real(sys::IDAGetCurrentStep, "IDAGetCurrentStep"),
-            last_order: self
-                .check(flag, "IDAGetLastOrder")
-                .map_or(0, |()| last_order),
-            current_time: real(sys::IDAGetCurrentTime, "IDAGetCurrentTime"),
-        }
+            )?,
+            last_step: self.get(sys::IDAGetLastStep, "IDAGetLastStep")?,
+            current_step: self.get(sys::IDAGetCurrentStep, "IDAGetCurrentStep")?,
+            last_order: self.get(sys::IDAGetLastOrder, "IDAGetLastOrder")?,
+            current_time: self.current_time()?,
+        })
+    }
+
+    /// One optional output of IDA through `getter` (called `name`), or the getter's error.
+    fn get<T: Default>(
+        &self,
+        getter: unsafe extern "C" fn(*mut c_void, *mut T) -> c_int,
+        name: &'static str,
+    ) -> Result<T, IdaError> {
+        let mut value = T::default(); // only storage: never returned if the getter fails
+                                      // SAFETY: live memory (with a linear solver attached) and a valid out-pointer of the
+                                      // type the getter writes.
+        let flag = unsafe { getter(self.mem.raw(), &mut value) };
+        self.check(flag, name)?;
+        Ok(value)
     }
 
     /// The problem, e.g. to read parameters or counters it keeps.
@@ -435,5 +432,52 @@ impl<P: DaeProblem> Ida<P> {
     /// [`new`](Ida::new); the callbacks keep receiving slices of that length.
     pub fn problem_mut(&mut self) -> &mut P {
         &mut self.data.get_mut().problem
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ida::{CallbackError, IdaFlag};
+
+    struct Decay;
+    impl DaeProblem for Decay {
+        fn len(&self) -> usize {
+            1
+        }
+        fn residual(
+            &mut self,
+            _t: f64,
+            y: &[f64],
+            yp: &[f64],
+            res: &mut [f64],
+        ) -> Result<(), CallbackError> {
+            res[0] = yp[0] + y[0];
+            Ok(())
+        }
+    }
+
+    /// A getter that refuses, as IDA's do for null memory.
+    unsafe extern "C" fn refuses(_mem: *mut c_void, _out: *mut c_long) -> c_int {
+        sys::IDA_MEM_NULL
+    }
+
+    #[test]
+    fn a_counter_that_cannot_be_read_is_an_error_not_a_zero() {
+        let mut ida = Ida::new(Decay, 0.0, &[1.0], &[-1.0], &IdaOptions::default()).unwrap();
+        ida.solve_to(1.0).unwrap();
+        match ida.get(refuses, "IDAGetNumSteps") {
+            Err(IdaError::Solver {
+                flag: IdaFlag::MemNull,
+                function: "IDAGetNumSteps",
+                ..
+            }) => {}
+            other => panic!("expected IDA_MEM_NULL from IDAGetNumSteps, got {other:?}"),
+        }
+        // The real getters succeed, and read real values.
+        let stats = ida.stats().unwrap();
+        assert!(stats.steps > 0 && stats.residual_evals > 0, "{stats:?}");
+        assert_eq!(ida.current_time().unwrap(), stats.current_time);
+        assert!(stats.current_time >= 1.0);
     }
 }

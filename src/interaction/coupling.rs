@@ -329,7 +329,7 @@ impl CoupledStrand {
         if let Some(seg) = &tool {
             // A free strand may have stepped past the frame start (IDA steps beyond its output
             // time and interpolates); a coupling that starts in its past needs a restart there.
-            if self.ida.current_time() > seg.t0 + 1e-12 {
+            if self.ida.current_time()? > seg.t0 + 1e-12 {
                 let t0 = self.ida.state().t;
                 let (y, yp) = {
                     let s = self.ida.interpolate(t0)?;
@@ -362,8 +362,9 @@ impl CoupledStrand {
         self.ida.problem().force
     }
 
-    /// IDA's counters since the start (or the last restart).
-    pub fn stats(&self) -> IdaStats {
+    /// IDA's counters since the start (or the last restart), or the error of a getter that
+    /// could not read one.
+    pub fn stats(&self) -> Result<IdaStats, IdaError> {
         self.ida.stats()
     }
 

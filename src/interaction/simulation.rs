@@ -319,7 +319,20 @@ impl SimLoop {
             }
         }
         for (i, s) in self.strands.iter().enumerate() {
-            let st = s.stats();
+            let st = match s.stats() {
+                Ok(st) => st,
+                Err(e) => {
+                    // A counter IDA cannot report is a fault, not zero work.
+                    failed = true;
+                    self.frame.failures += 1;
+                    self.frame.fault = Some(SimFault {
+                        strand: i,
+                        time: t1,
+                        message: format!("cannot read IDA's counters: {e}"),
+                    });
+                    continue;
+                }
+            };
             let now = [st.steps, st.residual_evals, st.jacobian_evals].map(|x| x.max(0) as u64);
             let seen = &mut self.steps_seen[i];
             // IDA's counters restart from 0 on a re-initialisation.

@@ -638,22 +638,28 @@ fn run_ida(
         }
     }
     let mut counters = Counters::default();
-    let fail = |e: IdaError, ida: &Ida<ScriptedProblem>, counters: &Counters| -> Outcome {
-        let t = ida.current_time();
-        match &e {
+    // Set once the counters could not be read: the outcome says so already.
+    let mut lost = false;
+    // The outcome of a failed step; `Err` if the counters could not be read either.
+    let fail = |e: IdaError, ida: &Ida<ScriptedProblem>, counters: &Counters| {
+        let stats = ida
+            .stats()
+            .map_err(|read| unreadable(ida, &read, &format!("after: {e}")))?;
+        let t = stats.current_time;
+        Ok(match &e {
             IdaError::Solver {
                 flag: IdaFlag::TooMuchWork,
                 ..
             } => Outcome::StepBudget {
                 t,
-                steps: counters.steps + ida.stats().steps,
+                steps: counters.steps + stats.steps,
             },
             _ => Outcome::Failed {
                 t,
                 kind: ida_error_kind(&e),
                 message: e.to_string(),
             },
-        }
+        })
     };
     // One internal step at a time (IDA_ONE_STEP: the same steps as IDA_NORMAL), so that the
     // step budget is exact; samples are interpolated inside the step that passes them.
@@ -663,20 +669,36 @@ fn run_ida(
     let mut next = 0;
     let mut outcome = Outcome::Finished;
     'run: while next < times.len() {
-        let steps = counters.steps + ida.stats().steps;
+        let stats = match ida.stats() {
+            Ok(stats) => stats,
+            Err(e) => {
+                (outcome, lost) = (unreadable(&ida, &e, "before a step"), true);
+                break 'run;
+            }
+        };
+        let steps = counters.steps + stats.steps;
         if steps >= spec.step_budget {
             outcome = Outcome::StepBudget {
-                t: ida.current_time(),
+                t: stats.current_time,
                 steps,
             };
             break 'run;
         }
         // With a stop time at the switch, IDA stops exactly there.
         if let Err(e) = ida.step(pending.unwrap_or(spec.duration)) {
-            outcome = fail(e, &ida, &counters);
+            match fail(e, &ida, &counters) {
+                Ok(o) => outcome = o,
+                Err(o) => (outcome, lost) = (o, true),
+            }
             break 'run;
         }
-        let tn = ida.current_time();
+        let tn = match ida.current_time() {
+            Ok(tn) => tn,
+            Err(e) => {
+                (outcome, lost) = (unreadable(&ida, &e, "after a step"), true);
+                break 'run;
+            }
+        };
         while next < times.len() && times[next] <= tn {
             let t = times[next];
             let y = match ida.interpolate(t) {
@@ -710,7 +732,13 @@ fn run_ida(
                     break 'run;
                 }
             };
-            counters.add(&ida.stats());
+            match ida.stats() {
+                Ok(stats) => counters.add(&stats),
+                Err(e) => {
+                    (outcome, lost) = (unreadable(&ida, &e, "at the switch"), true);
+                    break 'run;
+                }
+            }
             let problem = ida.problem_mut();
             problem.switched = true;
             if let Err(e) = problem.apply(ts) {
@@ -742,10 +770,28 @@ fn run_ida(
             }
         }
     }
-    counters.add(&ida.stats());
+    if !lost {
+        match ida.stats() {
+            Ok(stats) => counters.add(&stats),
+            Err(e) => {
+                let context = format!("at the end of a run that was {outcome}");
+                outcome = unreadable(&ida, &e, &context);
+            }
+        }
+    }
     rec.out.counters = counters;
     rec.out.outcome = outcome;
     rec.out
+}
+
+/// The outcome of a run whose IDA counters (or time) could not be read: a failure at the last
+/// output time, so that no report shows a 0 or a NaN as if it had been counted.
+fn unreadable<P: DaeProblem>(ida: &Ida<P>, e: &IdaError, context: &str) -> Outcome {
+    Outcome::Failed {
+        t: ida.state().t,
+        kind: ida_error_kind(e),
+        message: format!("cannot read IDA's counters {context}: {e}"),
+    }
 }
 
 fn run_fixed(
