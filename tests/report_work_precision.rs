@@ -1,7 +1,9 @@
 //! `hairhandle report work-precision --quick --scene hanging`: the properties the report
 //! rests on, checked on its CI-sized run.
 
-use hairhandle::report::runner::{error_norms, integrate, ContactScript, Method, Outcome, RunSpec};
+use hairhandle::report::runner::{
+    error_norms, integrate, ContactScript, Method, Outcome, OutcomeKind, RunSpec,
+};
 use hairhandle::report::scenes::{scene, tilted_strand};
 use hairhandle::report::work_precision::{tolerances, work_precision, Config, Family, Report, Row};
 use hairhandle::report::ReportError;
@@ -87,7 +89,7 @@ fn quick_report_properties_and_files() {
         .filter(|r| r.equations == SolverKind::Generated)
     {
         match &r.outcome {
-            Outcome::Rejected { kind, .. } => assert_eq!(kind, "Unavailable"),
+            Outcome::Rejected { kind, .. } => assert_eq!(kind, &OutcomeKind::Unavailable),
             o => assert!(o.finished() && r.errors.is_some(), "{o}"),
         }
     }
@@ -295,7 +297,7 @@ fn runner_rejects_bad_specs() {
     )
     .outcome;
     assert!(
-        matches!(&o, Outcome::Rejected { kind, .. } if kind == "InvalidInput"),
+        matches!(&o, Outcome::Rejected { kind, .. } if *kind == OutcomeKind::InvalidInput),
         "{o}"
     );
     let o = integrate(&spec, Method::SymplecticEuler { h: -1.0 }).outcome;
@@ -316,7 +318,7 @@ fn runner_rejects_bad_specs() {
     )
     .outcome;
     assert!(
-        matches!(&o, Outcome::Rejected { kind, .. } if kind == "InvalidInput"),
+        matches!(&o, Outcome::Rejected { kind, .. } if *kind == OutcomeKind::InvalidInput),
         "{o}"
     );
     spec.contact = Some(ContactScript::Step {
@@ -326,7 +328,7 @@ fn runner_rejects_bad_specs() {
     });
     let o = integrate(&spec, Method::LinearlyImplicitEuler { h: 1e-3 }).outcome;
     assert!(
-        matches!(&o, Outcome::Rejected { kind, .. } if kind == "InvalidInput"),
+        matches!(&o, Outcome::Rejected { kind, .. } if *kind == OutcomeKind::InvalidInput),
         "{o}"
     );
     spec.contact = None;
@@ -341,7 +343,7 @@ fn runner_rejects_bad_specs() {
     )
     .outcome;
     assert!(
-        matches!(&o, Outcome::Rejected { kind, .. } if kind == "Model"),
+        matches!(&o, Outcome::Rejected { kind, .. } if *kind == OutcomeKind::Model),
         "{o}"
     );
 }

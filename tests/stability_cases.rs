@@ -3,7 +3,11 @@
 //! `src/report/stability.rs` and docs/stability.md); these tests also pin the outcome class so
 //! that a change of behaviour is noticed even if the expectation were loosened.
 
-use hairhandle::report::stability::{run_named, CaseResult};
+use hairhandle::ida::IdaFlag;
+use hairhandle::report::runner::{Method, OutcomeKind, RunSpec};
+use hairhandle::report::scenes::tilted_strand;
+use hairhandle::report::stability::{run_case, run_named, Case, CaseResult, Expect, Setup};
+use hairhandle::solver::SolverKind;
 
 fn run(name: &str) -> CaseResult {
     let r = run_named(name, true).unwrap_or_else(|| panic!("no case {name}"));
@@ -69,7 +73,7 @@ fn singular_mass_matrix_cases() {
     // Index 2 with the constraint violated: no consistent initial state; refused before
     // IDA runs, and the message names the cause.
     let r = assert_passes("singular_index2", "rejected");
-    assert_eq!(r.kind.as_deref(), Some("InvalidInput"));
+    assert_eq!(r.kind, Some(OutcomeKind::InvalidInput));
     assert!(r.outcome.contains("index-2"), "{}", r.outcome);
 }
 
@@ -112,13 +116,13 @@ fn bad_requests_are_typed_errors() {
         "request_wrong_length",
     ] {
         let r = assert_passes(name, "typed-error");
-        assert_eq!(r.kind.as_deref(), Some("InvalidInput"), "{name}");
+        assert_eq!(r.kind, Some(OutcomeKind::InvalidInput), "{name}");
     }
     let r = assert_passes("request_nan_parameter", "typed-error");
-    assert_eq!(r.kind.as_deref(), Some("Model"));
+    assert_eq!(r.kind, Some(OutcomeKind::Model));
     let r = assert_passes("request_nan_contact_force", "typed-error");
     assert!(
-        r.kind.as_deref().is_some_and(|k| k.starts_with("IDA_")),
+        matches!(r.kind, Some(OutcomeKind::Ida(f)) if f.name().starts_with("IDA_")),
         "{:?}",
         r.kind
     );
@@ -128,5 +132,111 @@ fn bad_requests_are_typed_errors() {
 #[test]
 fn negative_time_span_is_a_typed_error() {
     let r = assert_passes("request_negative_span", "typed-error");
-    assert_eq!(r.kind.as_deref(), Some("InvalidInput"));
+    assert_eq!(r.kind, Some(OutcomeKind::InvalidInput));
+}
+
+/// The result of a case built by `build`, expecting `expect`.
+fn refused(expect: Expect, build: fn(bool) -> Setup) -> CaseResult {
+    let case = Case {
+        name: "synthetic",
+        group: "test",
+        checked: "a typed expectation against a given outcome",
+        expect,
+        build,
+    };
+    run_case(&case, true)
+}
+
+#[test]
+fn a_typed_expectation_misses_any_other_kind() {
+    fn conv_fail() -> Setup {
+        Setup::Request(Box::new(|| {
+            Err((OutcomeKind::Ida(IdaFlag::ConvFail), "m".into()))
+        }))
+    }
+    // The positive control: the same outcome is met by its own kind.
+    let r = refused(
+        Expect::Typed(vec![OutcomeKind::Ida(IdaFlag::ConvFail)]),
+        |_| conv_fail(),
+    );
+    assert!(r.passed, "{r:?}");
+    assert_eq!(r.kind, Some(OutcomeKind::Ida(IdaFlag::ConvFail)));
+    // Another IDA flag, another family, or a non-IDA kind: all misses.
+    for expect in [
+        vec![OutcomeKind::Ida(IdaFlag::ErrFail)],
+        vec![OutcomeKind::Ida(IdaFlag::Other(IdaFlag::ConvFail.code()))],
+        vec![OutcomeKind::InvalidInput, OutcomeKind::StepBudget],
+    ] {
+        let r = refused(Expect::Typed(expect.clone()), |_| conv_fail());
+        assert!(!r.passed, "{expect:?} met by {:?}", r.kind);
+        assert_eq!(r.outcome_label, "typed-error");
+    }
+    // An accepted request is no typed outcome at all.
+    let r = refused(Expect::Typed(vec![OutcomeKind::Model]), |_| {
+        Setup::Request(Box::new(|| Ok("accepted".into())))
+    });
+    assert!(!r.passed && r.kind.is_none(), "{r:?}");
+    // Two refusals that disagree never meet an expectation of either kind.
+    let r = refused(Expect::Typed(vec![OutcomeKind::Model]), |_| {
+        let kind = OutcomeKind::agreed(OutcomeKind::Model, OutcomeKind::Unavailable);
+        Setup::Request(Box::new(move || Err((kind, "m".into()))))
+    });
+    assert!(!r.passed, "{r:?}");
+    assert_eq!(
+        r.kind.map(|k| k.to_string()).as_deref(),
+        Some("Model/Unavailable")
+    );
+}
+
+#[test]
+fn a_run_with_another_outcome_is_a_miss() {
+    // q0 of the wrong length: the run is rejected with InvalidInput before IDA starts.
+    let bad_run = |_: bool| {
+        let model = tilted_strand(2);
+        Setup::Run {
+            spec: RunSpec {
+                q0: vec![0.0; model.dofs() + 1],
+                v0: vec![0.0; model.dofs()],
+                model,
+                duration: 1e-3,
+                samples: 2,
+                contact: None,
+                equations: SolverKind::Handwritten,
+                step_budget: 100,
+                per_segment: 2,
+            },
+            method: Method::Ida {
+                rtol: 1e-6,
+                atol: 1e-6,
+                analytic_jacobian: true,
+            },
+            extra: None,
+        }
+    };
+    let r = refused(Expect::Typed(vec![OutcomeKind::InvalidInput]), bad_run);
+    assert!(r.passed, "{r:?}");
+    assert_eq!(r.outcome_label, "rejected");
+    for expect in [
+        Expect::Typed(vec![OutcomeKind::StepBudget]),
+        Expect::Typed(vec![OutcomeKind::Ida(IdaFlag::IllInput)]),
+        Expect::FinishPassive,
+    ] {
+        let r = refused(expect.clone(), bad_run);
+        assert!(!r.passed, "{expect:?} met by {:?}", r.kind);
+        assert_eq!(r.kind, Some(OutcomeKind::InvalidInput));
+    }
+}
+
+#[test]
+fn expected_kinds_are_written_as_before() {
+    // The report text is rendered from the enum: the labels are the former strings.
+    let expect = Expect::Typed(vec![
+        OutcomeKind::InvalidInput,
+        OutcomeKind::StepBudget,
+        OutcomeKind::Ida(IdaFlag::RepResErr),
+    ]);
+    assert_eq!(
+        expect.to_string(),
+        "stops with a typed outcome: InvalidInput or StepBudget or IDA_REP_RES_ERR"
+    );
 }

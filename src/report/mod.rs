@@ -147,15 +147,6 @@ pub fn preferred_equations(model: &StrandModel, contact: bool) -> SolverKind {
     }
 }
 
-/// The outcome label of a solver that could not be made: `Model` (an invalid parameter) or
-/// `Unavailable` (no generated solver compiled in).
-pub(crate) fn solver_error_kind(e: &SolverError) -> &'static str {
-    match e {
-        SolverError::Model(_) => "Model",
-        SolverError::NotGenerated { .. } | SolverError::Mismatch { .. } => "Unavailable",
-    }
-}
-
 /// Why a report could not be produced.
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {

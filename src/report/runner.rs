@@ -19,7 +19,6 @@
 //! Initial values are consistent in the same way as in `StrandRun`
 //! ([`StrandProblem::consistent_start`]), and IDA gets the same options apart from the budget.
 
-use super::solver_error_kind;
 use crate::dynamics::{
     energy, ContactUnsupported, Energy, PointForce, StrandDynamics, StrandProblem,
 };
@@ -28,8 +27,9 @@ use crate::ida::{
 };
 use crate::model::kinematics::polyline;
 use crate::model::StrandModel;
-use crate::solver::{solver_for_needs, SolverKind};
+use crate::solver::{solver_for_needs, SolverError, SolverKind};
 use nalgebra::{DMatrix, DMatrixViewMut, DVector, Vector3};
+use std::borrow::Cow;
 use std::time::Instant;
 
 /// Any curvature above this (rad/m, a radius of curvature of 1 um, 45 times below a hair's
@@ -168,6 +168,87 @@ pub struct RunSpec {
     pub per_segment: usize,
 }
 
+/// The kind of a typed outcome: what a stability case expects and the `kind` column of the
+/// reports. [`label`](OutcomeKind::label) is the text the reports write.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum OutcomeKind {
+    /// `InvalidInput`: an input rejected before integrating ([`IdaError::InvalidInput`] or the
+    /// runner's own checks).
+    InvalidInput,
+    /// `Model`: an invalid model parameter ([`SolverError::Model`]).
+    Model,
+    /// `Unavailable`: no solver for the model ([`SolverError::NotGenerated`],
+    /// [`SolverError::Mismatch`]).
+    Unavailable,
+    /// `ContactUnsupported`: the equations cannot take the contact.
+    ContactUnsupported,
+    /// `NullPointer`: a SUNDIALS constructor returned null ([`IdaError::NullPointer`]).
+    NullPointer,
+    /// `NonFinite`: a non-finite result without an error.
+    NonFinite,
+    /// `StepBudget`: the step budget ran out ([`Outcome::StepBudget`]).
+    StepBudget,
+    /// A SUNDIALS flag ([`IdaError::Solver`]), labelled with its SUNDIALS name.
+    Ida(IdaFlag),
+    /// Two ways of making the same request that should fail alike failed differently
+    /// (labelled `first/second`); no case expects it.
+    Differing(Box<[OutcomeKind; 2]>),
+}
+
+impl OutcomeKind {
+    /// The text the reports write: the variant's name, the SUNDIALS flag name, or `a/b`.
+    pub fn label(&self) -> Cow<'static, str> {
+        match self {
+            OutcomeKind::InvalidInput => "InvalidInput".into(),
+            OutcomeKind::Model => "Model".into(),
+            OutcomeKind::Unavailable => "Unavailable".into(),
+            OutcomeKind::ContactUnsupported => "ContactUnsupported".into(),
+            OutcomeKind::NullPointer => "NullPointer".into(),
+            OutcomeKind::NonFinite => "NonFinite".into(),
+            OutcomeKind::StepBudget => "StepBudget".into(),
+            OutcomeKind::Ida(flag) => flag.name(),
+            OutcomeKind::Differing(pair) => format!("{}/{}", pair[0], pair[1]).into(),
+        }
+    }
+
+    /// `a` if both kinds are the same, else [`OutcomeKind::Differing`].
+    pub fn agreed(a: OutcomeKind, b: OutcomeKind) -> OutcomeKind {
+        if a == b {
+            a
+        } else {
+            OutcomeKind::Differing(Box::new([a, b]))
+        }
+    }
+}
+
+impl std::fmt::Display for OutcomeKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.label())
+    }
+}
+
+impl From<&IdaError> for OutcomeKind {
+    fn from(e: &IdaError) -> Self {
+        match e {
+            IdaError::Solver { flag, .. } => OutcomeKind::Ida(*flag),
+            IdaError::InvalidInput(_) => OutcomeKind::InvalidInput,
+            IdaError::NullPointer { .. } => OutcomeKind::NullPointer,
+        }
+    }
+}
+
+impl From<&SolverError> for OutcomeKind {
+    /// `Model` (an invalid parameter) or `Unavailable` (no generated solver compiled in).
+    fn from(e: &SolverError) -> Self {
+        match e {
+            SolverError::Model(_) => OutcomeKind::Model,
+            SolverError::NotGenerated { .. } | SolverError::Mismatch { .. } => {
+                OutcomeKind::Unavailable
+            }
+        }
+    }
+}
+
 /// How a run ended.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Outcome {
@@ -176,7 +257,7 @@ pub enum Outcome {
     /// Refused before integrating (a typed error: invalid input, invalid model, no solver).
     Rejected {
         /// `InvalidInput`, `Model`, `Unavailable`, ...
-        kind: String,
+        kind: OutcomeKind,
         /// The error's message.
         message: String,
     },
@@ -184,8 +265,9 @@ pub enum Outcome {
     Failed {
         /// IDA's internal time (s).
         t: f64,
-        /// The SUNDIALS flag name (`IDA_ERR_FAIL`, `IDA_CONV_FAIL`, ...).
-        kind: String,
+        /// The SUNDIALS flag ([`OutcomeKind::Ida`]), or what else stopped the run
+        /// (`ContactUnsupported`, `InvalidInput` at a restart).
+        kind: OutcomeKind,
         /// The error's message.
         message: String,
     },
@@ -482,15 +564,6 @@ impl DaeProblem for ScriptedProblem {
     }
 }
 
-/// The kind of a typed IDA error: its SUNDIALS name, or the variant.
-pub fn ida_error_kind(e: &IdaError) -> String {
-    match e {
-        IdaError::Solver { flag, .. } => flag.name().into_owned(),
-        IdaError::InvalidInput(_) => "InvalidInput".into(),
-        IdaError::NullPointer { .. } => "NullPointer".into(),
-    }
-}
-
 /// Integrates `spec` with `method`. Never panics on bad input: every problem becomes an
 /// [`Outcome`].
 pub fn integrate(spec: &RunSpec, method: Method) -> Trajectory {
@@ -499,7 +572,7 @@ pub fn integrate(spec: &RunSpec, method: Method) -> Trajectory {
         Err(outcome) => Trajectory::empty(outcome),
         Ok(()) => match solver_for_needs(&spec.model, spec.equations, spec.contact.is_some()) {
             Err(e) => Trajectory::empty(Outcome::Rejected {
-                kind: solver_error_kind(&e).into(),
+                kind: OutcomeKind::from(&e),
                 message: e.to_string(),
             }),
             Ok(dynamics) => match method {
@@ -520,7 +593,7 @@ pub fn integrate(spec: &RunSpec, method: Method) -> Trajectory {
 fn check_spec(spec: &RunSpec) -> Result<(), Outcome> {
     let bad = |message: String| {
         Err(Outcome::Rejected {
-            kind: "InvalidInput".into(),
+            kind: OutcomeKind::InvalidInput,
             message,
         })
     };
@@ -584,14 +657,14 @@ fn run_ida(
     rec.out.solver = solver;
     if let Err(e) = problem.apply(0.0) {
         rec.out.outcome = Outcome::Rejected {
-            kind: "ContactUnsupported".into(),
+            kind: OutcomeKind::ContactUnsupported,
             message: e.to_string(),
         };
         return rec.out;
     }
     if y0.iter().any(|x| !x.is_finite()) {
         rec.out.outcome = Outcome::Rejected {
-            kind: "InvalidInput".into(),
+            kind: OutcomeKind::InvalidInput,
             message: "initial state has a non-finite entry".into(),
         };
         return rec.out;
@@ -600,7 +673,7 @@ fn run_ida(
         Ok(start) => start,
         Err(e) => {
             rec.out.outcome = Outcome::Rejected {
-                kind: "InvalidInput".into(),
+                kind: OutcomeKind::InvalidInput,
                 message: e.to_string(),
             };
             return rec.out;
@@ -617,7 +690,7 @@ fn run_ida(
         Ok(ida) => ida,
         Err(e) => {
             rec.out.outcome = Outcome::Rejected {
-                kind: ida_error_kind(&e),
+                kind: OutcomeKind::from(&e),
                 message: e.to_string(),
             };
             return rec.out;
@@ -631,7 +704,7 @@ fn run_ida(
     if let Some(ts) = pending {
         if let Err(e) = ida.set_stop_time(ts) {
             rec.out.outcome = Outcome::Rejected {
-                kind: ida_error_kind(&e),
+                kind: OutcomeKind::from(&e),
                 message: e.to_string(),
             };
             return rec.out;
@@ -656,7 +729,7 @@ fn run_ida(
             },
             _ => Outcome::Failed {
                 t,
-                kind: ida_error_kind(&e),
+                kind: OutcomeKind::from(&e),
                 message: e.to_string(),
             },
         })
@@ -706,7 +779,7 @@ fn run_ida(
                 Err(e) => {
                     outcome = Outcome::Failed {
                         t,
-                        kind: ida_error_kind(&e),
+                        kind: OutcomeKind::from(&e),
                         message: e.to_string(),
                     };
                     break 'run;
@@ -726,7 +799,7 @@ fn run_ida(
                 Err(e) => {
                     outcome = Outcome::Failed {
                         t: ts,
-                        kind: ida_error_kind(&e),
+                        kind: OutcomeKind::from(&e),
                         message: e.to_string(),
                     };
                     break 'run;
@@ -744,7 +817,7 @@ fn run_ida(
             if let Err(e) = problem.apply(ts) {
                 outcome = Outcome::Failed {
                     t: ts,
-                    kind: "ContactUnsupported".into(),
+                    kind: OutcomeKind::ContactUnsupported,
                     message: e.to_string(),
                 };
                 break 'run;
@@ -754,7 +827,7 @@ fn run_ida(
                 Err(e) => {
                     outcome = Outcome::Failed {
                         t: ts,
-                        kind: "InvalidInput".into(),
+                        kind: OutcomeKind::InvalidInput,
                         message: e.to_string(),
                     };
                     break 'run;
@@ -763,7 +836,7 @@ fn run_ida(
             if let Err(e) = ida.reinit(ts, &y, &yp) {
                 outcome = Outcome::Failed {
                     t: ts,
-                    kind: ida_error_kind(&e),
+                    kind: OutcomeKind::from(&e),
                     message: e.to_string(),
                 };
                 break 'run;
@@ -789,7 +862,7 @@ fn run_ida(
 fn unreadable<P: DaeProblem>(ida: &Ida<P>, e: &IdaError, context: &str) -> Outcome {
     Outcome::Failed {
         t: ida.state().t,
-        kind: ida_error_kind(e),
+        kind: OutcomeKind::from(e),
         message: format!("cannot read IDA's counters {context}: {e}"),
     }
 }
@@ -808,7 +881,7 @@ fn run_fixed(
     rec.out.solver = dynamics.name();
     if !(h.is_finite() && h > 0.0) {
         rec.out.outcome = Outcome::Rejected {
-            kind: "InvalidInput".into(),
+            kind: OutcomeKind::InvalidInput,
             message: format!("step h = {h} s must be finite and > 0"),
         };
         return rec.out;
@@ -825,14 +898,14 @@ fn run_fixed(
     let mut y: Vec<f64> = spec.q0.iter().chain(&spec.v0).copied().collect();
     if y.iter().any(|x| !x.is_finite()) {
         rec.out.outcome = Outcome::Rejected {
-            kind: "InvalidInput".into(),
+            kind: OutcomeKind::InvalidInput,
             message: "initial state has a non-finite entry".into(),
         };
         return rec.out;
     }
     if let Err(e) = set_contact(dynamics.as_mut(), 0.0) {
         rec.out.outcome = Outcome::Rejected {
-            kind: "ContactUnsupported".into(),
+            kind: OutcomeKind::ContactUnsupported,
             message: e.to_string(),
         };
         return rec.out;
@@ -867,7 +940,7 @@ fn run_fixed(
                 if let Err(e) = set_contact(problem.dynamics.as_mut(), t + h) {
                     outcome = Outcome::Failed {
                         t,
-                        kind: "ContactUnsupported".into(),
+                        kind: OutcomeKind::ContactUnsupported,
                         message: e.to_string(),
                     };
                     break 'samples;
@@ -896,7 +969,7 @@ fn run_fixed(
                 if let Err(e) = set_contact(problem.dynamics.as_mut(), t) {
                     outcome = Outcome::Failed {
                         t,
-                        kind: "ContactUnsupported".into(),
+                        kind: OutcomeKind::ContactUnsupported,
                         message: e.to_string(),
                     };
                     break 'samples;

@@ -15,13 +15,14 @@
 //!   discrete model, so `max_t E(t) - E(0) <= PASSIVE_SLACK * E_s`;
 //! - *conservative* (no damping, drag or contact): `max_t |E(t) - E(0)| <= tol * E_s`.
 
-use super::runner::{integrate, ContactScript, Counters, Method, Outcome, RunSpec, Trajectory};
+use super::runner::{
+    integrate, ContactScript, Counters, Method, Outcome, OutcomeKind, RunSpec, Trajectory,
+};
 use super::scenes::tilted_strand;
 use super::table::{ms, sci, Table};
-use super::{
-    create_dir, preferred_equations, progress_bar, solver_error_kind, write_file, ReportError,
-};
+use super::{create_dir, preferred_equations, progress_bar, write_file, ReportError};
 use crate::dynamics::PointForce;
+use crate::ida::{IdaError, IdaFlag};
 use crate::model::{HairType, StrandModel};
 use crate::scene::{rest_curvature, RestShape};
 use crate::simulation::{StrandRun, Tolerances};
@@ -60,9 +61,20 @@ pub enum Expect {
     FinishConserved(f64),
     /// Finish; the contact does work, so only finiteness is checked.
     FinishForced,
-    /// End with one of these typed outcomes: an error kind (`InvalidInput`, `Model`,
-    /// `IDA_ERR_FAIL`, ...) or `StepBudget`.
-    Typed(Vec<&'static str>),
+    /// End with one of these typed outcomes: an error kind (`InvalidInput`, `Model`, an IDA
+    /// flag, ...) or `StepBudget`.
+    Typed(Vec<OutcomeKind>),
+}
+
+impl Expect {
+    /// Whether an outcome of `kind` (`None`: not a typed outcome) is one this expectation
+    /// allows; only [`Expect::Typed`] allows any.
+    pub fn allows(&self, kind: Option<&OutcomeKind>) -> bool {
+        match self {
+            Expect::Typed(kinds) => kind.is_some_and(|k| kinds.contains(k)),
+            _ => false,
+        }
+    }
 }
 
 impl std::fmt::Display for Expect {
@@ -74,7 +86,10 @@ impl std::fmt::Display for Expect {
             ),
             Expect::FinishConserved(t) => write!(f, "finishes, no NaN, |E(t) - E(0)| <= {t:e} E_s"),
             Expect::FinishForced => write!(f, "finishes, no NaN (the contact does work)"),
-            Expect::Typed(kinds) => write!(f, "stops with a typed outcome: {}", kinds.join(" or ")),
+            Expect::Typed(kinds) => {
+                let labels: Vec<_> = kinds.iter().map(OutcomeKind::label).collect();
+                write!(f, "stops with a typed outcome: {}", labels.join(" or "))
+            }
         }
     }
 }
@@ -96,10 +111,13 @@ pub enum Setup {
     },
     /// A request through the public API; returns `Ok(what happened)` when it was accepted,
     /// `Err((kind, message))` for a typed error.
-    Request(Box<dyn FnOnce() -> Result<String, (String, String)>>),
+    Request(Box<dyn FnOnce() -> Result<String, Refusal>>),
     /// The case could not be set up (a typed error from the set-up itself).
     Broken(String),
 }
+
+/// A typed error of a [`Setup::Request`]: its kind and message.
+pub type Refusal = (OutcomeKind, String);
 
 /// A named case.
 pub struct Case {
@@ -130,8 +148,8 @@ pub struct CaseResult {
     pub outcome: String,
     /// `finished`, `failed`, `rejected`, `step-budget`, `typed-error`, `accepted`, `panic`, ...
     pub outcome_label: String,
-    /// The typed error's kind, if any.
-    pub kind: Option<String>,
+    /// The typed outcome's kind, if any.
+    pub kind: Option<OutcomeKind>,
     /// Whether the outcome is the expected one and every check held.
     pub passed: bool,
     /// Results of the checks.
@@ -288,20 +306,24 @@ fn at_rest(_spec: &RunSpec, run: &Trajectory) -> Result<String, String> {
     }
 }
 
-fn request(f: impl FnOnce() -> Result<String, (String, String)> + 'static) -> Setup {
+fn request(f: impl FnOnce() -> Result<String, Refusal> + 'static) -> Setup {
     Setup::Request(Box::new(f))
 }
 
-fn ida_kind(e: &crate::ida::IdaError) -> (String, String) {
-    (super::runner::ida_error_kind(e), e.to_string())
+fn ida_kind(e: &IdaError) -> Refusal {
+    (OutcomeKind::from(e), e.to_string())
+}
+
+fn solver_kind(e: &SolverError) -> Refusal {
+    (OutcomeKind::from(e), e.to_string())
 }
 
 /// A fresh [`StrandRun`] of the tilted strand (N = 4) through the public API.
-fn fresh_run(tol: Tolerances) -> Result<StrandRun, (String, String)> {
+fn fresh_run(tol: Tolerances) -> Result<StrandRun, Refusal> {
     let m = tilted_strand(4);
     let q0 = vec![0.0; m.dofs()];
-    let d = solver_for_needs(&m, preferred_equations(&m, true), true)
-        .map_err(|e| (solver_error_kind(&e).to_string(), e.to_string()))?;
+    let d =
+        solver_for_needs(&m, preferred_equations(&m, true), true).map_err(|e| solver_kind(&e))?;
     StrandRun::new(d, &q0, tol).map_err(|e| ida_kind(&e))
 }
 
@@ -402,7 +424,7 @@ pub fn cases() -> Vec<Case> {
             checked: "straight strand, no internal friction and no rotational inertia, twist off its rest value: the twist rows \
                       are the constraint GJ (k0 - k0_rest) = 0 on q alone (index 2, no consistent initial state); must be \
                       refused before integrating, with a message naming the cause",
-            expect: Expect::Typed(vec!["InvalidInput"]),
+            expect: Expect::Typed(vec![OutcomeKind::InvalidInput]),
             build: |quick| Setup::Run { spec: twisting(0.0, 0.0, 0.0, false, quick), method: ida(), extra: None },
         },
         Case {
@@ -467,7 +489,7 @@ pub fn cases() -> Vec<Case> {
             group: "forcing",
             checked: "tilted strand, a 12 N contact force (the omega.3's maximum) at mid-length switched on at t = 1 ms in one step \
                       (restart at the discontinuity), 1 ms more; step budget 5000 (300 quick)",
-            expect: Expect::Typed(vec!["StepBudget"]),
+            expect: Expect::Typed(vec![OutcomeKind::StepBudget]),
             build: |quick| {
                 let m = tilted_strand(10);
                 let mut spec = run_spec(m, vec![0.0; 20], vec![0.0; 20], 2e-3, 20, if quick { 300 } else { 5000 });
@@ -523,14 +545,14 @@ pub fn cases() -> Vec<Case> {
             name: "request_zero_span",
             group: "request",
             checked: "StrandRun::advance(0.0) right after StrandRun::new (t = 0)",
-            expect: Expect::Typed(vec!["InvalidInput"]),
+            expect: Expect::Typed(vec![OutcomeKind::InvalidInput]),
             build: |_| request(|| fresh_run(tol())?.advance(0.0).map(|_| "advanced".into()).map_err(|e| ida_kind(&e))),
         },
         Case {
             name: "request_negative_span",
             group: "request",
             checked: "StrandRun::advance(-1e-4) right after StrandRun::new (an end time before the start)",
-            expect: Expect::Typed(vec!["InvalidInput"]),
+            expect: Expect::Typed(vec![OutcomeKind::InvalidInput]),
             build: |_| {
                 request(|| {
                     let mut run = fresh_run(tol())?;
@@ -543,7 +565,7 @@ pub fn cases() -> Vec<Case> {
             name: "request_backwards_after_advance",
             group: "request",
             checked: "StrandRun::advance(0.05) after advance(0.1)",
-            expect: Expect::Typed(vec!["InvalidInput"]),
+            expect: Expect::Typed(vec![OutcomeKind::InvalidInput]),
             build: |_| {
                 request(|| {
                     let mut run = fresh_run(tol())?;
@@ -556,41 +578,40 @@ pub fn cases() -> Vec<Case> {
             name: "request_nan_end_time",
             group: "request",
             checked: "StrandRun::advance(NaN)",
-            expect: Expect::Typed(vec!["InvalidInput"]),
+            expect: Expect::Typed(vec![OutcomeKind::InvalidInput]),
             build: |_| request(|| fresh_run(tol())?.advance(f64::NAN).map(|_| "accepted".into()).map_err(|e| ida_kind(&e))),
         },
         Case {
             name: "request_zero_tolerances",
             group: "request",
             checked: "StrandRun::new with rtol = 0 and atol = 0",
-            expect: Expect::Typed(vec!["InvalidInput"]),
+            expect: Expect::Typed(vec![OutcomeKind::InvalidInput]),
             build: |_| request(|| fresh_run(Tolerances { rtol: 0.0, atol: 0.0, analytic_jacobian: true }).map(|_| "accepted".into())),
         },
         Case {
             name: "request_negative_tolerance",
             group: "request",
             checked: "StrandRun::new with rtol = -1e-6",
-            expect: Expect::Typed(vec!["InvalidInput"]),
+            expect: Expect::Typed(vec![OutcomeKind::InvalidInput]),
             build: |_| request(|| fresh_run(Tolerances { rtol: -1e-6, atol: 1e-6, analytic_jacobian: true }).map(|_| "accepted".into())),
         },
         Case {
             name: "request_nan_initial_state",
             group: "request",
             checked: "StrandRun::new with a NaN curvature in q0, and StrandRun::from_state with a NaN rate in v0",
-            expect: Expect::Typed(vec!["InvalidInput"]),
+            expect: Expect::Typed(vec![OutcomeKind::InvalidInput]),
             build: |_| {
                 request(|| {
                     let m = tilted_strand(4);
                     let mut q0 = vec![0.0; m.dofs()];
                     q0[3] = f64::NAN;
-                    let d = || solver_for_needs(&m, preferred_equations(&m, false), false).map_err(|e| (solver_error_kind(&e).to_string(), e.to_string()));
+                    let d = || solver_for_needs(&m, preferred_equations(&m, false), false).map_err(|e| solver_kind(&e));
                     let first = StrandRun::new(d()?, &q0, tol()).map(|_| ()).map_err(|e| ida_kind(&e));
                     let mut v0 = vec![0.0; m.dofs()];
                     v0[0] = f64::NAN;
                     let second = StrandRun::from_state(d()?, &vec![0.0; m.dofs()], &v0, tol()).map(|_| ()).map_err(|e| ida_kind(&e));
                     match (first, second) {
-                        (Err(a), Err(b)) if a.0 == b.0 => Err((a.0, format!("{}; {}", a.1, b.1))),
-                        (Err(a), Err(b)) => Err((format!("{}/{}", a.0, b.0), format!("{}; {}", a.1, b.1))),
+                        (Err(a), Err(b)) => Err((OutcomeKind::agreed(a.0, b.0), format!("{}; {}", a.1, b.1))),
                         _ => Ok("accepted a NaN initial state".into()),
                     }
                 })
@@ -600,11 +621,11 @@ pub fn cases() -> Vec<Case> {
             name: "request_wrong_length",
             group: "request",
             checked: "StrandRun::new with q0 of the wrong length",
-            expect: Expect::Typed(vec!["InvalidInput"]),
+            expect: Expect::Typed(vec![OutcomeKind::InvalidInput]),
             build: |_| {
                 request(|| {
                     let m = tilted_strand(4);
-                    let d = solver_for_needs(&m, preferred_equations(&m, false), false).map_err(|e| (solver_error_kind(&e).to_string(), e.to_string()))?;
+                    let d = solver_for_needs(&m, preferred_equations(&m, false), false).map_err(|e| solver_kind(&e))?;
                     StrandRun::new(d, &[0.0; 3], tol()).map(|_| "accepted".into()).map_err(|e| ida_kind(&e))
                 })
             },
@@ -613,18 +634,16 @@ pub fn cases() -> Vec<Case> {
             name: "request_nan_parameter",
             group: "request",
             checked: "a solver (generated and hand-written) for a model with EI = NaN",
-            expect: Expect::Typed(vec!["Model"]),
+            expect: Expect::Typed(vec![OutcomeKind::Model]),
             build: |_| {
                 request(|| {
                     let mut m = tilted_strand(4);
                     m.ei = f64::NAN;
                     // Both implementations must refuse it with the model's typed error.
-                    let kind = |e: SolverError| (solver_error_kind(&e).to_string(), e.to_string());
-                    let generated = solver_for_needs(&m, SolverKind::Generated, false).map(|_| ()).map_err(kind);
-                    let handwritten = solver_for_needs(&m, SolverKind::Handwritten, false).map(|_| ()).map_err(kind);
+                    let generated = solver_for_needs(&m, SolverKind::Generated, false).map(|_| ()).map_err(|e| solver_kind(&e));
+                    let handwritten = solver_for_needs(&m, SolverKind::Handwritten, false).map(|_| ()).map_err(|e| solver_kind(&e));
                     match (generated, handwritten) {
-                        (Err(g), Err(h)) if g.0 == h.0 => Err((h.0, format!("generated: {}; handwritten: {}", g.1, h.1))),
-                        (Err(g), Err(h)) => Err((format!("{}/{}", g.0, h.0), format!("generated: {}; handwritten: {}", g.1, h.1))),
+                        (Err(g), Err(h)) => Err((OutcomeKind::agreed(g.0, h.0), format!("generated: {}; handwritten: {}", g.1, h.1))),
                         _ => Ok("accepted a NaN stiffness".into()),
                     }
                 })
@@ -634,16 +653,20 @@ pub fn cases() -> Vec<Case> {
             name: "request_nan_contact_force",
             group: "request",
             checked: "a NaN contact force set on a running StrandRun, then advance(0.01)",
-            expect: Expect::Typed(vec!["IDA_ERR_FAIL", "IDA_CONV_FAIL", "IDA_REP_RES_ERR", "IDA_RES_FAIL", "IDA_LSETUP_FAIL", "IDA_FIRST_RES_FAIL"]),
+            expect: Expect::Typed(
+                [IdaFlag::ErrFail, IdaFlag::ConvFail, IdaFlag::RepResErr, IdaFlag::ResFail, IdaFlag::LsetupFail, IdaFlag::FirstResFail]
+                    .map(OutcomeKind::Ida)
+                    .into(),
+            ),
             build: |_| {
                 request(|| {
                     let mut run = fresh_run(tol())?;
                     run.dynamics()
                         .set_contact(Some(PointForce { s: 0.05, force: Vector3::new(f64::NAN, 0.0, 0.0) }))
-                        .map_err(|e| ("ContactUnsupported".to_string(), e.to_string()))?;
+                        .map_err(|e| (OutcomeKind::ContactUnsupported, e.to_string()))?;
                     let (q, _) = run.advance(0.01).map_err(|e| ida_kind(&e))?;
                     if q.iter().any(|x| !x.is_finite()) {
-                        Err(("NonFinite".into(), "advance returned NaN without an error".into()))
+                        Err((OutcomeKind::NonFinite, "advance returned NaN without an error".into()))
                     } else {
                         Ok("accepted".into())
                     }
@@ -676,10 +699,10 @@ pub fn energy_scale(model: &StrandModel, run: &Trajectory) -> f64 {
     (dynamic + model.rho_a * model.gravity.norm() * model.length().powi(2)).max(f64::MIN_POSITIVE)
 }
 
-fn typed_kind(o: &Outcome) -> Option<String> {
+fn typed_kind(o: &Outcome) -> Option<OutcomeKind> {
     match o {
         Outcome::Rejected { kind, .. } | Outcome::Failed { kind, .. } => Some(kind.clone()),
-        Outcome::StepBudget { .. } => Some("StepBudget".into()),
+        Outcome::StepBudget { .. } => Some(OutcomeKind::StepBudget),
         _ => None,
     }
 }
@@ -766,9 +789,7 @@ pub fn run_case(case: &Case, quick: bool) -> CaseResult {
                         _ => {}
                     }
                 }
-                Expect::Typed(kinds) => {
-                    ok &= r.kind.as_deref().is_some_and(|k| kinds.contains(&k));
-                }
+                Expect::Typed(_) => ok &= case.expect.allows(r.kind.as_ref()),
             }
             match note {
                 Some(Ok(n)) => r.notes.push(n),
@@ -793,7 +814,7 @@ pub fn run_case(case: &Case, quick: bool) -> CaseResult {
                 }
             }
             r.passed = match &case.expect {
-                Expect::Typed(kinds) => r.kind.as_deref().is_some_and(|k| kinds.contains(&k)),
+                Expect::Typed(_) => case.expect.allows(r.kind.as_ref()),
                 _ => r.outcome_label == "accepted",
             };
         }
@@ -940,7 +961,7 @@ impl Report {
                     c.group.clone(),
                     c.passed.to_string(),
                     c.outcome_label.clone(),
-                    c.kind.clone().unwrap_or_default(),
+                    c.kind.as_ref().map(ToString::to_string).unwrap_or_default(),
                     c.outcome.clone(),
                     c.expected.clone(),
                     c.checked.clone(),

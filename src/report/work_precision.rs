@@ -20,7 +20,7 @@
 
 use super::plot::{self, Curve, Panel};
 use super::runner::{
-    error_norms, integrate, Counters, ErrorNorms, Method, Outcome, RunSpec, Trajectory,
+    error_norms, integrate, Counters, ErrorNorms, Method, Outcome, OutcomeKind, RunSpec, Trajectory,
 };
 use super::scenes::{self, Scene, SCENES};
 use super::table::{median, ms, raw, sci, Table};
@@ -403,7 +403,7 @@ fn run_scene(
         errors: None,
         reference: String::new(),
         outcome: Outcome::Rejected {
-            kind: "Unavailable".into(),
+            kind: OutcomeKind::Unavailable,
             message: e.to_string(),
         },
     };
