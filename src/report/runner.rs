@@ -19,15 +19,15 @@
 //! Initial values are consistent in the same way as in `StrandRun`
 //! ([`StrandProblem::consistent_start`]), and IDA gets the same options apart from the budget.
 
-use super::solver_error_kind;
 use crate::dynamics::{
     energy, ContactUnsupported, Energy, Load, PointForce, StrandDynamics, StrandProblem,
 };
-use crate::ida::{Ida, IdaError, IdaOptions, IdaStats, Tolerance};
+use crate::ida::{DaeProblem, Ida, IdaError, IdaFlag, IdaOptions, IdaStats, Tolerance};
 use crate::model::kinematics::polyline;
 use crate::model::StrandModel;
-use crate::solver::{solver_for_needs, SolverKind};
+use crate::solver::{solver_for_needs, SolverError, SolverKind};
 use nalgebra::{DMatrix, DVector, Vector3};
+use std::borrow::Cow;
 use std::time::Instant;
 
 /// Any curvature above this (rad/m, a radius of curvature of 1 um, 45 times below a hair's
@@ -166,6 +166,87 @@ pub struct RunSpec {
     pub per_segment: usize,
 }
 
+/// The kind of a typed outcome: what a stability case expects and the `kind` column of the
+/// reports. [`label`](OutcomeKind::label) is the text the reports write.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum OutcomeKind {
+    /// `InvalidInput`: an input rejected before integrating ([`IdaError::InvalidInput`] or the
+    /// runner's own checks).
+    InvalidInput,
+    /// `Model`: an invalid model parameter ([`SolverError::Model`]).
+    Model,
+    /// `Unavailable`: no solver for the model ([`SolverError::NotGenerated`],
+    /// [`SolverError::Mismatch`]).
+    Unavailable,
+    /// `ContactUnsupported`: the equations cannot take the contact.
+    ContactUnsupported,
+    /// `NullPointer`: a SUNDIALS constructor returned null ([`IdaError::NullPointer`]).
+    NullPointer,
+    /// `NonFinite`: a non-finite result without an error.
+    NonFinite,
+    /// `StepBudget`: the step budget ran out ([`Outcome::StepBudget`]).
+    StepBudget,
+    /// A SUNDIALS flag ([`IdaError::Solver`]), labelled with its SUNDIALS name.
+    Ida(IdaFlag),
+    /// Two ways of making the same request that should fail alike failed differently
+    /// (labelled `first/second`); no case expects it.
+    Differing(Box<[OutcomeKind; 2]>),
+}
+
+impl OutcomeKind {
+    /// The text the reports write: the variant's name, the SUNDIALS flag name, or `a/b`.
+    pub fn label(&self) -> Cow<'static, str> {
+        match self {
+            OutcomeKind::InvalidInput => "InvalidInput".into(),
+            OutcomeKind::Model => "Model".into(),
+            OutcomeKind::Unavailable => "Unavailable".into(),
+            OutcomeKind::ContactUnsupported => "ContactUnsupported".into(),
+            OutcomeKind::NullPointer => "NullPointer".into(),
+            OutcomeKind::NonFinite => "NonFinite".into(),
+            OutcomeKind::StepBudget => "StepBudget".into(),
+            OutcomeKind::Ida(flag) => flag.name(),
+            OutcomeKind::Differing(pair) => format!("{}/{}", pair[0], pair[1]).into(),
+        }
+    }
+
+    /// `a` if both kinds are the same, else [`OutcomeKind::Differing`].
+    pub fn agreed(a: OutcomeKind, b: OutcomeKind) -> OutcomeKind {
+        if a == b {
+            a
+        } else {
+            OutcomeKind::Differing(Box::new([a, b]))
+        }
+    }
+}
+
+impl std::fmt::Display for OutcomeKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.label())
+    }
+}
+
+impl From<&IdaError> for OutcomeKind {
+    fn from(e: &IdaError) -> Self {
+        match e {
+            IdaError::Solver { flag, .. } => OutcomeKind::Ida(*flag),
+            IdaError::InvalidInput(_) => OutcomeKind::InvalidInput,
+            IdaError::NullPointer { .. } => OutcomeKind::NullPointer,
+        }
+    }
+}
+
+impl From<&SolverError> for OutcomeKind {
+    /// `Model` (an invalid parameter) or `Unavailable` (no generated solver compiled in).
+    fn from(e: &SolverError) -> Self {
+        match e {
+            SolverError::Model(_) => OutcomeKind::Model,
+            SolverError::NotGenerated { .. } | SolverError::Mismatch { .. } => {
+                OutcomeKind::Unavailable
+            }
+        }
+    }
+}
+
 /// How a run ended.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Outcome {
@@ -174,7 +255,7 @@ pub enum Outcome {
     /// Refused before integrating (a typed error: invalid input, invalid model, no solver).
     Rejected {
         /// `InvalidInput`, `Model`, `Unavailable`, ...
-        kind: String,
+        kind: OutcomeKind,
         /// The error's message.
         message: String,
     },
@@ -182,8 +263,9 @@ pub enum Outcome {
     Failed {
         /// IDA's internal time (s).
         t: f64,
-        /// The SUNDIALS flag name (`IDA_ERR_FAIL`, `IDA_CONV_FAIL`, ...).
-        kind: String,
+        /// The SUNDIALS flag ([`OutcomeKind::Ida`]), or what else stopped the run
+        /// (`ContactUnsupported`, `InvalidInput` at a restart).
+        kind: OutcomeKind,
         /// The error's message.
         message: String,
     },
@@ -450,15 +532,6 @@ impl Load for ScriptedLoad {
     }
 }
 
-/// The kind of a typed IDA error: its SUNDIALS name, or the variant.
-pub fn ida_error_kind(e: &IdaError) -> String {
-    match e {
-        IdaError::Solver { name, .. } => name.clone(),
-        IdaError::InvalidInput(_) => "InvalidInput".into(),
-        IdaError::NullPointer { .. } => "NullPointer".into(),
-    }
-}
-
 /// Integrates `spec` with `method`. Never panics on bad input: every problem becomes an
 /// [`Outcome`].
 pub fn integrate(spec: &RunSpec, method: Method) -> Trajectory {
@@ -467,7 +540,7 @@ pub fn integrate(spec: &RunSpec, method: Method) -> Trajectory {
         Err(outcome) => Trajectory::empty(outcome),
         Ok(()) => match solver_for_needs(&spec.model, spec.equations, spec.contact.is_some()) {
             Err(e) => Trajectory::empty(Outcome::Rejected {
-                kind: solver_error_kind(&e).into(),
+                kind: OutcomeKind::from(&e),
                 message: e.to_string(),
             }),
             Ok(dynamics) => match method {
@@ -488,7 +561,7 @@ pub fn integrate(spec: &RunSpec, method: Method) -> Trajectory {
 fn check_spec(spec: &RunSpec) -> Result<(), Outcome> {
     let bad = |message: String| {
         Err(Outcome::Rejected {
-            kind: "InvalidInput".into(),
+            kind: OutcomeKind::InvalidInput,
             message,
         })
     };
@@ -554,14 +627,14 @@ fn run_ida(
     rec.out.solver = solver;
     if let Err(e) = problem.apply_load(0.0, &y0) {
         rec.out.outcome = Outcome::Rejected {
-            kind: "ContactUnsupported".into(),
+            kind: OutcomeKind::ContactUnsupported,
             message: e.to_string(),
         };
         return rec.out;
     }
     if y0.iter().any(|x| !x.is_finite()) {
         rec.out.outcome = Outcome::Rejected {
-            kind: "InvalidInput".into(),
+            kind: OutcomeKind::InvalidInput,
             message: "initial state has a non-finite entry".into(),
         };
         return rec.out;
@@ -570,7 +643,7 @@ fn run_ida(
         Ok(start) => start,
         Err(e) => {
             rec.out.outcome = Outcome::Rejected {
-                kind: "InvalidInput".into(),
+                kind: OutcomeKind::InvalidInput,
                 message: e.to_string(),
             };
             return rec.out;
@@ -587,7 +660,7 @@ fn run_ida(
         Ok(ida) => ida,
         Err(e) => {
             rec.out.outcome = Outcome::Rejected {
-                kind: ida_error_kind(&e),
+                kind: OutcomeKind::from(&e),
                 message: e.to_string(),
             };
             return rec.out;
@@ -601,29 +674,35 @@ fn run_ida(
     if let Some(ts) = pending {
         if let Err(e) = ida.set_stop_time(ts) {
             rec.out.outcome = Outcome::Rejected {
-                kind: ida_error_kind(&e),
+                kind: OutcomeKind::from(&e),
                 message: e.to_string(),
             };
             return rec.out;
         }
     }
     let mut counters = Counters::default();
-    let fail = |e: IdaError,
-                ida: &Ida<StrandProblem<ScriptedLoad>>,
-                counters: &Counters|
-     -> Outcome {
-        let t = ida.current_time();
-        match &e {
-            IdaError::Solver { name, .. } if name == "IDA_TOO_MUCH_WORK" => Outcome::StepBudget {
+    // Set once the counters could not be read: the outcome says so already.
+    let mut lost = false;
+    // The outcome of a failed step; `Err` if the counters could not be read either.
+    let fail = |e: IdaError, ida: &Ida<StrandProblem<ScriptedLoad>>, counters: &Counters| {
+        let stats = ida
+            .stats()
+            .map_err(|read| unreadable(ida, &read, &format!("after: {e}")))?;
+        let t = stats.current_time;
+        Ok(match &e {
+            IdaError::Solver {
+                flag: IdaFlag::TooMuchWork,
+                ..
+            } => Outcome::StepBudget {
                 t,
-                steps: counters.steps + ida.stats().steps,
+                steps: counters.steps + stats.steps,
             },
             _ => Outcome::Failed {
                 t,
-                kind: ida_error_kind(&e),
+                kind: OutcomeKind::from(&e),
                 message: e.to_string(),
             },
-        }
+        })
     };
     // One internal step at a time (IDA_ONE_STEP: the same steps as IDA_NORMAL), so that the
     // step budget is exact; samples are interpolated inside the step that passes them.
@@ -633,20 +712,36 @@ fn run_ida(
     let mut next = 0;
     let mut outcome = Outcome::Finished;
     'run: while next < times.len() {
-        let steps = counters.steps + ida.stats().steps;
+        let stats = match ida.stats() {
+            Ok(stats) => stats,
+            Err(e) => {
+                (outcome, lost) = (unreadable(&ida, &e, "before a step"), true);
+                break 'run;
+            }
+        };
+        let steps = counters.steps + stats.steps;
         if steps >= spec.step_budget {
             outcome = Outcome::StepBudget {
-                t: ida.current_time(),
+                t: stats.current_time,
                 steps,
             };
             break 'run;
         }
         // With a stop time at the switch, IDA stops exactly there.
         if let Err(e) = ida.step(pending.unwrap_or(spec.duration)) {
-            outcome = fail(e, &ida, &counters);
+            match fail(e, &ida, &counters) {
+                Ok(o) => outcome = o,
+                Err(o) => (outcome, lost) = (o, true),
+            }
             break 'run;
         }
-        let tn = ida.current_time();
+        let tn = match ida.current_time() {
+            Ok(tn) => tn,
+            Err(e) => {
+                (outcome, lost) = (unreadable(&ida, &e, "after a step"), true);
+                break 'run;
+            }
+        };
         while next < times.len() && times[next] <= tn {
             let t = times[next];
             let y = match ida.interpolate(t) {
@@ -654,7 +749,7 @@ fn run_ida(
                 Err(e) => {
                     outcome = Outcome::Failed {
                         t,
-                        kind: ida_error_kind(&e),
+                        kind: OutcomeKind::from(&e),
                         message: e.to_string(),
                     };
                     break 'run;
@@ -674,19 +769,25 @@ fn run_ida(
                 Err(e) => {
                     outcome = Outcome::Failed {
                         t: ts,
-                        kind: ida_error_kind(&e),
+                        kind: OutcomeKind::from(&e),
                         message: e.to_string(),
                     };
                     break 'run;
                 }
             };
-            counters.add(&ida.stats());
+            match ida.stats() {
+                Ok(stats) => counters.add(&stats),
+                Err(e) => {
+                    (outcome, lost) = (unreadable(&ida, &e, "at the switch"), true);
+                    break 'run;
+                }
+            }
             let problem = ida.problem_mut();
             problem.load.switched = true;
             if let Err(e) = problem.apply_load(ts, &y) {
                 outcome = Outcome::Failed {
                     t: ts,
-                    kind: "ContactUnsupported".into(),
+                    kind: OutcomeKind::ContactUnsupported,
                     message: e.to_string(),
                 };
                 break 'run;
@@ -696,7 +797,7 @@ fn run_ida(
                 Err(e) => {
                     outcome = Outcome::Failed {
                         t: ts,
-                        kind: "InvalidInput".into(),
+                        kind: OutcomeKind::InvalidInput,
                         message: e.to_string(),
                     };
                     break 'run;
@@ -705,17 +806,35 @@ fn run_ida(
             if let Err(e) = ida.reinit(ts, &y, &yp) {
                 outcome = Outcome::Failed {
                     t: ts,
-                    kind: ida_error_kind(&e),
+                    kind: OutcomeKind::from(&e),
                     message: e.to_string(),
                 };
                 break 'run;
             }
         }
     }
-    counters.add(&ida.stats());
+    if !lost {
+        match ida.stats() {
+            Ok(stats) => counters.add(&stats),
+            Err(e) => {
+                let context = format!("at the end of a run that was {outcome}");
+                outcome = unreadable(&ida, &e, &context);
+            }
+        }
+    }
     rec.out.counters = counters;
     rec.out.outcome = outcome;
     rec.out
+}
+
+/// The outcome of a run whose IDA counters (or time) could not be read: a failure at the last
+/// output time, so that no report shows a 0 or a NaN as if it had been counted.
+fn unreadable<P: DaeProblem>(ida: &Ida<P>, e: &IdaError, context: &str) -> Outcome {
+    Outcome::Failed {
+        t: ida.state().t,
+        kind: OutcomeKind::from(e),
+        message: format!("cannot read IDA's counters {context}: {e}"),
+    }
 }
 
 fn run_fixed(
@@ -732,7 +851,7 @@ fn run_fixed(
     rec.out.solver = dynamics.name();
     if !(h.is_finite() && h > 0.0) {
         rec.out.outcome = Outcome::Rejected {
-            kind: "InvalidInput".into(),
+            kind: OutcomeKind::InvalidInput,
             message: format!("step h = {h} s must be finite and > 0"),
         };
         return rec.out;
@@ -749,14 +868,14 @@ fn run_fixed(
     let mut y: Vec<f64> = spec.q0.iter().chain(&spec.v0).copied().collect();
     if y.iter().any(|x| !x.is_finite()) {
         rec.out.outcome = Outcome::Rejected {
-            kind: "InvalidInput".into(),
+            kind: OutcomeKind::InvalidInput,
             message: "initial state has a non-finite entry".into(),
         };
         return rec.out;
     }
     if let Err(e) = set_contact(dynamics.as_mut(), 0.0) {
         rec.out.outcome = Outcome::Rejected {
-            kind: "ContactUnsupported".into(),
+            kind: OutcomeKind::ContactUnsupported,
             message: e.to_string(),
         };
         return rec.out;
@@ -791,7 +910,7 @@ fn run_fixed(
                 if let Err(e) = set_contact(problem.dynamics.as_mut(), t + h) {
                     outcome = Outcome::Failed {
                         t,
-                        kind: "ContactUnsupported".into(),
+                        kind: OutcomeKind::ContactUnsupported,
                         message: e.to_string(),
                     };
                     break 'samples;
@@ -820,7 +939,7 @@ fn run_fixed(
                 if let Err(e) = set_contact(problem.dynamics.as_mut(), t) {
                     outcome = Outcome::Failed {
                         t,
-                        kind: "ContactUnsupported".into(),
+                        kind: OutcomeKind::ContactUnsupported,
                         message: e.to_string(),
                     };
                     break 'samples;
