@@ -312,7 +312,7 @@ fn fwd_vars(feat: &Features) -> FwdVars {
     }
 }
 
-/// Offsets of the groups in the forward kernels' input `p` (the order of [`fwd_group`]),
+/// Offsets of the groups in the forward kernels' input `p` (the order of `fwd_group`),
 /// emitted with each kernel set so that the recursion fills `p` from the same definition.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FwdLayout {
@@ -332,7 +332,7 @@ pub struct FwdLayout {
     pub outputs: usize,
 }
 
-/// The layout of `p` for `feat`, counted from the variables [`fwd_group`] lists.
+/// The layout of `p` for `feat`, counted from the variables `fwd_group` lists.
 pub fn fwd_layout(feat: &Features) -> FwdLayout {
     let fv = fwd_vars(feat);
     let state = fv.coords.all().len();
