@@ -30,6 +30,7 @@
 //! rule through `z` written out with the rule above). The O(N) recursion over segments is
 //! hand-written in the root crate (`src/solver/recursion.rs`).
 
+pub use crate::spec::FwdLayout;
 use crate::sym::{directional, int, rat, var, Ex, Var, M3, V3};
 use symbolica::atom::Symbol;
 
@@ -312,27 +313,8 @@ fn fwd_vars(feat: &Features) -> FwdVars {
     }
 }
 
-/// Offsets of the groups in the forward kernels' input `p` (the order of `fwd_group`),
-/// emitted with each kernel set so that the recursion fills `p` from the same definition.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct FwdLayout {
-    /// Start of the segment's start state (after `k0 k1 k0' k1' k0'' k1''`).
-    pub state: usize,
-    /// The segment length `l`.
-    pub length: usize,
-    /// Start of the node constants (`G` nodes of [`Features::node_width`] each).
-    pub nodes: usize,
-    /// Start of the `f` families at the nodes (`G` x 10).
-    pub node_f: usize,
-    /// Start of the `f` family at the segment's end (10).
-    pub end_f: usize,
-    /// Length of `p`.
-    pub inputs: usize,
-    /// Outputs of `fwd`: own loads (8) and the end state.
-    pub outputs: usize,
-}
-
-/// The layout of `p` for `feat`, counted from the variables `fwd_group` lists.
+/// The layout of `p` for `feat`, counted from the variables `fwd_group` lists (emitted with
+/// each kernel set, so that the recursion fills `p` from this one definition).
 pub fn fwd_layout(feat: &Features) -> FwdLayout {
     let fv = fwd_vars(feat);
     let state = fv.coords.all().len();

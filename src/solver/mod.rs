@@ -16,6 +16,7 @@
 pub mod ffamily;
 mod recursion;
 pub use hairhandle_spec::spec;
+pub use spec::FwdLayout;
 
 use crate::dynamics::{Handwritten, StrandDynamics};
 use crate::model::{ModelError, StrandModel};
@@ -74,27 +75,6 @@ pub struct KernelSet {
     pub place: Kernel,
     /// The contact kernels, in sets with the contact term.
     pub contact: Option<ContactKernels>,
-}
-
-/// Offsets of the groups in the forward kernels' input `p`: `k0 k1 k0' k1' k0'' k1''` from 0,
-/// then the start state, the length, the node constants, the node `f` families and the end
-/// `f` family (emitted by the generator from `codegen/src/model.rs`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct FwdLayout {
-    /// Start of the segment's start state.
-    pub state: usize,
-    /// The segment length `l`.
-    pub length: usize,
-    /// Start of the node constants.
-    pub nodes: usize,
-    /// Start of the `f` families at the nodes.
-    pub node_f: usize,
-    /// Start of the `f` family at the segment's end.
-    pub end_f: usize,
-    /// Length of the input.
-    pub inputs: usize,
-    /// Outputs of `fwd`: own loads (8) and the end state.
-    pub outputs: usize,
 }
 
 /// The kernels of a point contact force.

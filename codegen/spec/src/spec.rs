@@ -432,6 +432,28 @@ impl KernelKey {
     }
 }
 
+/// Offsets of the groups in the forward kernels' input `p`: `k0 k1 k0' k1' k0'' k1''` from 0,
+/// then the start state, the length, the node constants, the node `f` families and the end
+/// `f` family. The generator counts them from the variables its derivation declares
+/// (`codegen/src/model.rs`) and emits them with each kernel set; the recursion reads them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FwdLayout {
+    /// Start of the segment's start state.
+    pub state: usize,
+    /// The segment length `l`.
+    pub length: usize,
+    /// Start of the node constants (Gauss nodes times constants per node).
+    pub nodes: usize,
+    /// Start of the `f` families at the nodes (Gauss nodes x 10).
+    pub node_f: usize,
+    /// Start of the `f` family at the segment's end (10).
+    pub end_f: usize,
+    /// Length of `p`.
+    pub inputs: usize,
+    /// Outputs of `fwd`: own loads (8) and the end state.
+    pub outputs: usize,
+}
+
 impl fmt::Display for KernelKey {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.name())
