@@ -186,11 +186,15 @@ pub fn is_uniform(model: &StrandModel) -> bool {
 /// The cheapest compiled kernel set with the model's quadrature whose terms cover `needs`
 /// (fewest in-segment terms: a set computes its terms even when their coefficient is zero).
 pub fn find_kernels(model: &StrandModel, needs: Terms) -> Option<&'static KernelSet> {
+    find_compiled(model, needs).map(|c| c.set)
+}
+
+/// The registry entry of [`find_kernels`].
+fn find_compiled(model: &StrandModel, needs: Terms) -> Option<&'static Compiled> {
     COMPILED
         .iter()
-        .map(|c| c.set)
-        .filter(|k| k.key.quadrature == model.quadrature && k.key.covers(&needs))
-        .min_by_key(|k| (k.key.terms().count(), k.key))
+        .filter(|c| c.set.key.quadrature == model.quadrature && c.set.key.covers(&needs))
+        .min_by_key(|c| (c.set.key.terms().count(), c.set.key))
 }
 
 /// A solver for `model` that also supports a contact force (see [`solver_for_needs`]).
@@ -215,8 +219,8 @@ pub fn solver_for_needs(
         SolverKind::Handwritten => Ok(Box::new(Handwritten::new(model.clone()))),
         SolverKind::Generated => {
             let needs = required_terms(model, contact);
-            match find_kernels(model, needs) {
-                Some(set) => generated_with(set, model, contact),
+            match find_compiled(model, needs) {
+                Some(compiled) => Ok(recursion_over(compiled, model, needs)),
                 None => Err(not_generated(model, needs)),
             }
         }
@@ -232,17 +236,31 @@ pub fn generated_with(
 ) -> Result<Box<dyn StrandDynamics>, SolverError> {
     model.validate()?;
     let needs = required_terms(model, contact);
-    if set.key.quadrature != model.quadrature || !set.key.covers(&needs) {
-        return Err(SolverError::Mismatch {
+    let compiled = COMPILED.iter().find(|c| c.set.key == set.key);
+    match compiled {
+        Some(c) if set.key.quadrature == model.quadrature && set.key.covers(&needs) => {
+            Ok(recursion_over(c, model, needs))
+        }
+        _ => Err(SolverError::Mismatch {
             set: set.key.name(),
             quadrature: model.quadrature,
             needs: needs.label(),
-        });
+        }),
     }
+}
+
+/// The recursion over `compiled` for a valid `model` whose terms the set covers: its
+/// specification evaluates the model's run-time terms and all of the set's own.
+fn recursion_over(
+    compiled: &Compiled,
+    model: &StrandModel,
+    needs: Terms,
+) -> Box<dyn StrandDynamics> {
+    let key = compiled.set.key;
     let terms = Terms {
-        drag: set.key.drag,
-        rot_inertia: set.key.rot_inertia,
-        contact: set.key.contact,
+        drag: key.drag,
+        rot_inertia: key.rot_inertia,
+        contact: key.contact,
         ..needs
     };
     let lengths = if is_uniform(model) {
@@ -256,20 +274,11 @@ pub fn generated_with(
         lengths,
         terms,
     };
-    let compiled = COMPILED
-        .iter()
-        .find(|c| c.set.key == set.key)
-        .ok_or_else(|| not_generated(model, needs))?;
-    Ok((compiled.make)(spec, model.clone()))
+    (compiled.make)(spec, model.clone())
 }
 
 fn not_generated(model: &StrandModel, needs: Terms) -> SolverError {
-    let wanted = KernelKey {
-        quadrature: model.quadrature,
-        drag: needs.drag,
-        rot_inertia: needs.rot_inertia,
-        contact: needs.contact,
-    };
+    let wanted = KernelKey::for_terms(model.quadrature, &needs);
     let available: Vec<String> = COMPILED.iter().map(|c| c.set.key.name()).collect();
     SolverError::NotGenerated {
         wanted: wanted.name(),

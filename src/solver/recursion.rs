@@ -86,7 +86,6 @@ pub(crate) struct Recursion<K: Kernels> {
     d: usize,
     /// Node constants, `N x G x NW` (local arclength, rhoA w, nu w, rhoI w as the set needs).
     nodes: Vec<f64>,
-    lengths: Vec<f64>,
     stiff: Vec<f64>,
     damp: Option<Vec<f64>>,
     rest: Option<Vec<f64>>,
@@ -183,7 +182,6 @@ impl<K: Kernels> Recursion<K> {
             kernels: PhantomData,
             spec,
             stiff: model.stiffness(),
-            lengths: model.lengths.clone(),
             model,
             contact: None,
             n,
@@ -241,7 +239,7 @@ impl<K: Kernels> Recursion<K> {
             p[4] = vp[2 * seg];
             p[5] = vp[2 * seg + 1];
             p[lay.p_s..lay.p_s + lay.s].copy_from_slice(&st[..lay.s]);
-            let l = self.lengths[seg];
+            let l = self.model.lengths[seg];
             p[lay.p_l] = l;
             let x = k0 * k0 + k1 * k1;
             let nodes = &self.nodes[seg * node_len..(seg + 1) * node_len];
@@ -544,7 +542,7 @@ impl<K: Kernels> StrandDynamics for Recursion<K> {
         let mut start = self.model.root;
         // Per segment before the contact's: dP/dk_j and g_j (world) and its end point.
         for seg in 0..cs {
-            let o = self.placement(q[2 * seg], q[2 * seg + 1], self.lengths[seg]);
+            let o = self.placement(q[2 * seg], q[2 * seg + 1], self.model.lengths[seg]);
             for (j, m) in self.w.moves[seg].iter_mut().enumerate() {
                 *m = frame * vec_at(&o, 12 + 3 * j);
             }
@@ -579,7 +577,7 @@ impl<K: Kernels> StrandDynamics for Recursion<K> {
         let mut start = self.model.root;
         let mut pts = Vec::with_capacity(self.n * per + 1);
         for seg in 0..self.n {
-            let (k0, k1, l) = (q[2 * seg], q[2 * seg + 1], self.lengths[seg]);
+            let (k0, k1, l) = (q[2 * seg], q[2 * seg + 1], self.model.lengths[seg]);
             pts.push(start);
             for i in 1..per {
                 pts.push(

@@ -218,12 +218,7 @@ impl SolverSpec {
     /// inside a segment (drag, rotational inertia, contact). Gravity, rest curvature, damping,
     /// lengths and N are run-time data of the one generic recursion.
     pub fn kernels(&self) -> KernelKey {
-        KernelKey {
-            quadrature: self.quadrature,
-            drag: self.terms.drag,
-            rot_inertia: self.terms.rot_inertia,
-            contact: self.terms.contact,
-        }
+        KernelKey::for_terms(self.quadrature, &self.terms)
     }
 
     /// Parses a canonical name (the inverse of [`SolverSpec::name`]).
@@ -307,6 +302,17 @@ pub const SHIPPED_KERNELS: [KernelKey; 3] = [
 ];
 
 impl KernelKey {
+    /// The set with `quadrature` Gauss points and exactly the in-segment terms of `terms`
+    /// (drag, rotational inertia, contact; the run-time terms play no part).
+    pub fn for_terms(quadrature: usize, terms: &Terms) -> Self {
+        KernelKey {
+            quadrature,
+            drag: terms.drag,
+            rot_inertia: terms.rot_inertia,
+            contact: terms.contact,
+        }
+    }
+
     /// The in-segment terms present, in canonical order.
     fn term_names(&self) -> Vec<&'static str> {
         [
