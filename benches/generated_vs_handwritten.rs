@@ -117,7 +117,9 @@ fn warm_ida(dynamics: Box<dyn StrandDynamics>, n: usize) -> Ida<StrandProblem> {
         .chain(std::iter::repeat_n(&0.0, 2 * n))
         .copied()
         .collect();
-    let (y0, yp0) = problem.consistent_start(&q0).expect("consistent start");
+    let (y0, yp0) = problem
+        .consistent_start(0.0, &q0)
+        .expect("consistent start");
     let opts = IdaOptions {
         rtol: 1e-6,
         atol: Tolerance::Scalar(1e-8),

@@ -135,7 +135,7 @@ impl StrandRun {
             ));
         }
         let (y, yp) = problem
-            .consistent_start(&y)
+            .consistent_start(0.0, &y)
             .map_err(|e| IdaError::InvalidInput(e.to_string()))?;
         let opts = IdaOptions {
             rtol: tol.rtol,

@@ -239,7 +239,7 @@ fn consistent_start_settles_the_algebraic_twist_rates() {
         .collect();
     let y0: Vec<f64> = q0.iter().chain(&v0).copied().collect();
     let mut problem = StrandProblem::new(Box::new(Handwritten::new(m.clone())));
-    let (y, yp) = problem.consistent_start(&y0).unwrap();
+    let (y, yp) = problem.consistent_start(0.0, &y0).unwrap();
     let exact = m.gj * twist / m.gamma;
     for i in 0..2 * n {
         let v = y[2 * n + i];
@@ -267,7 +267,7 @@ fn consistent_start_settles_the_algebraic_twist_rates() {
     assert!(res.iter().all(|r| r.abs() <= 1e-10 * scale), "{res:?}");
     // Starting again from the consistent state (a restart): accepted and kept, although the
     // twist rows, the only forces on this vertical strand, are then pure rounding noise.
-    let (y2, _) = problem.consistent_start(&y).unwrap();
+    let (y2, _) = problem.consistent_start(0.0, &y).unwrap();
     assert!(
         y2.iter()
             .zip(&y)
@@ -277,7 +277,7 @@ fn consistent_start_settles_the_algebraic_twist_rates() {
 
     m.gamma = 0.0;
     let mut problem = StrandProblem::new(Box::new(Handwritten::new(m.clone())));
-    let err = problem.consistent_start(&y0).unwrap_err();
+    let err = problem.consistent_start(0.0, &y0).unwrap_err();
     assert!(
         matches!(err, StartError::Index2 { directions, .. } if directions == n),
         "{err}"
@@ -285,6 +285,6 @@ fn consistent_start_settles_the_algebraic_twist_rates() {
     // With the twist at rest the constraint holds: accepted, rates untouched.
     m.rest = vec![0.0; 2 * n];
     let mut problem = StrandProblem::new(Box::new(Handwritten::new(m)));
-    let (y, _) = problem.consistent_start(&y0).unwrap();
+    let (y, _) = problem.consistent_start(0.0, &y0).unwrap();
     assert_eq!(y, y0);
 }

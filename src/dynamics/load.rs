@@ -1,8 +1,10 @@
 //! Time-dependent external loads on a strand, as parts of its IDA problem.
 //!
 //! A load sets the point force the equations see (through [`StrandDynamics::set_contact`])
-//! for the time and state of each residual and Jacobian evaluation, and adds its own
-//! dependence on the state to the iteration matrix. With it, one [`super::StrandProblem`]
+//! for the time and state of each residual and Jacobian evaluation, may add generalised forces
+//! of its own to the residual (any number of contact points, through the solver's
+//! [`StrandDynamics::point_jacobian`]), and adds its own dependence on the state to the
+//! iteration matrix. With it, one [`super::StrandProblem`]
 //! serves a free strand ([`NoLoad`]), a scripted contact force (the reports) and the tool
 //! coupling (the haptic demo).
 
@@ -20,6 +22,21 @@ pub trait Load: Send {
         y: &[f64],
         dynamics: &mut dyn StrandDynamics,
     ) -> Result<(), ContactUnsupported>;
+
+    /// Adds the load's own terms to the residual `res = F(y, y')` (length `4N`), after
+    /// [`Load::apply`] and the equations' residual at the same `(t, y)`. Generalised forces
+    /// `Q` (in the sense of [`StrandDynamics::forces`]) enter the dynamic rows as
+    /// `res[2N..] -= Q`; a point force `F` at arclength `s` gives `Q = J(s)^T F`. The default
+    /// adds nothing (a load that acts only through [`Load::apply`]).
+    fn add_residual(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        dynamics: &mut dyn StrandDynamics,
+        res: &mut [f64],
+    ) {
+        let _ = (t, y, dynamics, res);
+    }
 
     /// Adds the load's own derivatives `dF/dy + cj dF/dy'` to `jac`, after [`Load::apply`]
     /// and the equations' Jacobian at the same `(t, y)`. A load that does not depend on the

@@ -1,7 +1,7 @@
 //! A strand's equations and its external load as an IDA problem, and consistent initial values.
 
 use super::load::{Load, NoLoad};
-use super::StrandDynamics;
+use super::{ContactUnsupported, StrandDynamics};
 use crate::ida::{CallbackError, DaeProblem};
 use nalgebra::{DMatrix, DMatrixViewMut, DVector};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -56,30 +56,29 @@ impl<L: Load> StrandProblem<L> {
             .is_some_and(|s| s.load(Ordering::Relaxed))
     }
 
-    /// Consistent `y'(0)` for `y = (q, v)`: `q' = v` and `v'` solving `M v' = f(q, v)`.
+    /// Consistent `y'` at time `t` for `y = (q, v)`: `q' = v` and `v'` solving
+    /// `M v' = f(q, v) + Q(t, y)`, with `Q` the load's generalised force.
     ///
     /// Where `M` is singular (twist of a straight strand moves no mass) `v'` is the
     /// minimum-norm least-squares solution from the eigen-decomposition of the symmetric
     /// `M`, discarding eigenvalues below `NULL_THRESHOLD` of the largest. This leaves `v`
     /// as given: use [`consistent_start`](Self::consistent_start) when `v` may violate the
     /// algebraic rows.
-    pub fn consistent_yp(&mut self, y: &[f64]) -> Vec<f64> {
+    pub fn consistent_yp(&mut self, t: f64, y: &[f64]) -> Result<Vec<f64>, ContactUnsupported> {
         let eig = self.mass_eigen(&y[..y.len() / 2]);
-        self.yp_from(&eig, y)
+        self.yp_from(&eig, t, y)
     }
 
     /// `y'` of [`consistent_yp`](Self::consistent_yp) from the eigen-decomposition of `M(q)`.
     fn yp_from(
         &mut self,
         eig: &nalgebra::SymmetricEigen<f64, nalgebra::Dyn>,
+        t: f64,
         y: &[f64],
-    ) -> Vec<f64> {
+    ) -> Result<Vec<f64>, ContactUnsupported> {
         let dofs = y.len() / 2;
-        let (q, v) = y.split_at(dofs);
         let top = eig.eigenvalues.amax();
-        let mut f = vec![0.0; dofs];
-        self.dynamics.forces(q, v, &mut f);
-        let f = DVector::from_vec(f);
+        let f = DVector::from_vec(self.total_forces(t, y)?);
         let mut vp = DVector::zeros(dofs);
         for (i, &lambda) in eig.eigenvalues.iter().enumerate() {
             if lambda > NULL_THRESHOLD * top {
@@ -87,10 +86,60 @@ impl<L: Load> StrandProblem<L> {
                 vp += u * (u.dot(&f) / lambda);
             }
         }
-        v.iter().copied().chain(vp.iter().copied()).collect()
+        Ok(y[dofs..]
+            .iter()
+            .copied()
+            .chain(vp.iter().copied())
+            .collect())
     }
 
-    /// A consistent start `(y, y')` from `y = (q, v)`.
+    /// `f(q, v) + Q(t, y)`: the equations' generalised force and the load's.
+    fn total_forces(&mut self, t: f64, y: &[f64]) -> Result<Vec<f64>, ContactUnsupported> {
+        let dofs = y.len() / 2;
+        self.apply_load(t, y)?;
+        let (q, v) = y.split_at(dofs);
+        let mut f = vec![0.0; dofs];
+        self.dynamics.forces(q, v, &mut f);
+        // The load's part, read off its residual contribution at a zero residual.
+        let mut extra = vec![0.0; 2 * dofs];
+        self.load
+            .add_residual(t, y, &mut *self.dynamics, &mut extra);
+        for (fi, e) in f.iter_mut().zip(&extra[dofs..]) {
+            *fi -= e;
+        }
+        Ok(f)
+    }
+
+    /// The residual `F(y, y')` at time `t` with the load applied and added.
+    fn eval_residual(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        res: &mut [f64],
+    ) -> Result<(), ContactUnsupported> {
+        self.apply_load(t, y)?;
+        self.dynamics.residual(y, yp, res);
+        self.load.add_residual(t, y, &mut *self.dynamics, res);
+        Ok(())
+    }
+
+    /// The iteration matrix at time `t` with the load's block, into the problem's own matrix.
+    fn eval_jacobian(
+        &mut self,
+        t: f64,
+        cj: f64,
+        y: &[f64],
+        yp: &[f64],
+    ) -> Result<(), ContactUnsupported> {
+        self.apply_load(t, y)?;
+        self.dynamics.jacobian(cj, y, yp, &mut self.jac);
+        self.load
+            .add_jacobian(y, &mut *self.dynamics, &mut self.jac);
+        Ok(())
+    }
+
+    /// A consistent start `(y, y')` at time `t` from `y = (q, v)`, with the load applied.
     ///
     /// Along each null vector `n` of `M(q)` the equation `n^T (M v' - f(q, v)) = 0` does not
     /// contain `v'`: it is algebraic, and fixes the component `n^T v` (through internal
@@ -101,7 +150,11 @@ impl<L: Load> StrandProblem<L> {
     /// Fails with [`StartError::Index2`] when the algebraic rows do not depend on `v` (no
     /// friction and no rotational inertia on a straight strand): they are then constraints on
     /// `q` alone, and the initial curvatures must satisfy them.
-    pub fn consistent_start(&mut self, y: &[f64]) -> Result<(Vec<f64>, Vec<f64>), StartError> {
+    pub fn consistent_start(
+        &mut self,
+        t: f64,
+        y: &[f64],
+    ) -> Result<(Vec<f64>, Vec<f64>), StartError> {
         let dofs = y.len() / 2;
         let eig = self.mass_eigen(&y[..dofs]);
         let top = eig.eigenvalues.amax();
@@ -111,16 +164,21 @@ impl<L: Load> StrandProblem<L> {
         let mut y = y.to_vec();
         if !null.is_empty() {
             let basis = DMatrix::from_fn(dofs, null.len(), |r, c| eig.eigenvectors[(r, null[c])]);
-            self.settle_algebraic(&mut y, &basis)?;
+            self.settle_algebraic(t, &mut y, &basis)?;
         }
         // Settling changes only `v`, so `M(q)` and its eigen-decomposition still hold.
-        let yp = self.yp_from(&eig, &y);
+        let yp = self.yp_from(&eig, t, &y)?;
         Ok((y, yp))
     }
 
     /// Newton's method on `g(a) = N^T r(q, v + N a) = 0`, with `r` the dynamic rows of the
     /// residual at `v' = 0` and `N` the null basis of `M`; updates `v` in `y`.
-    fn settle_algebraic(&mut self, y: &mut [f64], basis: &DMatrix<f64>) -> Result<(), StartError> {
+    fn settle_algebraic(
+        &mut self,
+        t: f64,
+        y: &mut [f64],
+        basis: &DMatrix<f64>,
+    ) -> Result<(), StartError> {
         let dofs = y.len() / 2;
         let mut res = vec![0.0; 2 * dofs];
         let mut force_scale = 0.0f64;
@@ -131,7 +189,7 @@ impl<L: Load> StrandProblem<L> {
                 .copied()
                 .chain(std::iter::repeat_n(0.0, dofs))
                 .collect();
-            self.dynamics.residual(y, &yp, &mut res);
+            self.eval_residual(t, y, &yp, &mut res)?;
             let r = DVector::from_column_slice(&res[dofs..]);
             force_scale = force_scale.max(r.amax());
             let g = basis.transpose() * &r;
@@ -140,7 +198,7 @@ impl<L: Load> StrandProblem<L> {
             if g.amax() <= SETTLE_TOLERANCE * force_scale {
                 return Ok(());
             }
-            self.dynamics.jacobian(0.0, y, &yp, &mut self.jac);
+            self.eval_jacobian(t, 0.0, y, &yp)?;
             let j_vv = self.jac.view((dofs, dofs), (dofs, dofs));
             let h = basis.transpose() * j_vv * basis;
             let svd = h.svd(true, true);
@@ -207,6 +265,9 @@ pub enum StartError {
         /// Largest violated generalised force.
         violation: f64,
     },
+    /// The load needs a contact term the equations were generated without.
+    #[error(transparent)]
+    Contact(#[from] ContactUnsupported),
     /// Newton's method on the algebraic rows did not converge.
     #[error("no consistent initial state: the algebraic rows did not converge in {iterations} Newton iterations")]
     NoConvergence {
@@ -231,10 +292,8 @@ impl<L: Load> DaeProblem for StrandProblem<L> {
             return Err(CallbackError::Unrecoverable);
         }
         // A refused load is a solver chosen without the contact term: a bug, stop cleanly.
-        self.apply_load(t, y)
-            .map_err(|_| CallbackError::Unrecoverable)?;
-        self.dynamics.residual(y, yp, res);
-        Ok(())
+        self.eval_residual(t, y, yp, res)
+            .map_err(|_| CallbackError::Unrecoverable)
     }
 
     fn has_jacobian(&self) -> bool {
@@ -249,11 +308,8 @@ impl<L: Load> DaeProblem for StrandProblem<L> {
         yp: &[f64],
         mut jac: DMatrixViewMut<'_, f64>,
     ) -> Result<(), CallbackError> {
-        self.apply_load(t, y)
+        self.eval_jacobian(t, cj, y, yp)
             .map_err(|_| CallbackError::Unrecoverable)?;
-        self.dynamics.jacobian(cj, y, yp, &mut self.jac);
-        self.load
-            .add_jacobian(y, &mut *self.dynamics, &mut self.jac);
         jac.copy_from(&self.jac);
         Ok(())
     }

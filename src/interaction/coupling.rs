@@ -262,7 +262,7 @@ impl CoupledStrand {
         };
         let mut problem = StrandProblem::with_load(dynamics, free);
         let (y, yp) = problem
-            .consistent_start(&y)
+            .consistent_start(t0, &y)
             .map_err(|e| IdaError::InvalidInput(e.to_string()))?;
         let opts = IdaOptions {
             rtol,

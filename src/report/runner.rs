@@ -639,7 +639,7 @@ fn run_ida(
         };
         return rec.out;
     }
-    let (y0, yp0) = match problem.consistent_start(&y0) {
+    let (y0, yp0) = match problem.consistent_start(0.0, &y0) {
         Ok(start) => start,
         Err(e) => {
             rec.out.outcome = Outcome::Rejected {
@@ -792,7 +792,7 @@ fn run_ida(
                 };
                 break 'run;
             }
-            let (y, yp) = match problem.consistent_start(&y) {
+            let (y, yp) = match problem.consistent_start(ts, &y) {
                 Ok(start) => start,
                 Err(e) => {
                     outcome = Outcome::Failed {
@@ -881,7 +881,7 @@ fn run_fixed(
         return rec.out;
     }
     let mut problem = StrandProblem::new(dynamics);
-    let mut yp = problem.consistent_yp(&y);
+    let mut yp = problem.consistent_yp(0.0, &y).expect("no load");
     let mut c = Counters {
         jacobian_evals: 1,
         linear_setups: 1,
@@ -945,7 +945,10 @@ fn run_fixed(
                     break 'samples;
                 }
                 // v' = M^+ f(q, v): the pseudo-inverse of the consistent start.
-                let a = problem.consistent_yp(&y).split_off(dofs);
+                let a = problem
+                    .consistent_yp(t, &y)
+                    .expect("no load")
+                    .split_off(dofs);
                 c.residual_evals += 1;
                 c.jacobian_evals += 1;
                 c.linear_setups += 1;
