@@ -4,13 +4,13 @@ pub mod dynamics;
 pub mod font;
 pub mod haptics;
 pub mod ida;
+pub mod integrate;
 pub mod interaction;
 pub mod model;
 pub mod output;
 #[cfg(feature = "report")]
 pub mod report;
 pub mod scene;
-pub mod simulation;
 pub mod solver;
 pub mod statics;
 pub mod validation;

@@ -6,8 +6,8 @@
 //! (relative to |q|): cantilever 2.3e-7 (0.23 rtol), long 1.2e-8, curly 3e-10, hanging 4e-10,
 //! wisp 1e-13. The trajectories must agree within 3 (rtol |q| + atol): 13 times the worst.
 
+use hairhandle::integrate::{Integrator, Tolerances};
 use hairhandle::scene::Scene;
-use hairhandle::simulation::{StrandRun, Tolerances};
 use hairhandle::solver::{solver_for_needs, SolverKind};
 use std::path::Path;
 
@@ -35,8 +35,8 @@ fn scenes_agree_with_handwritten() {
         let mut ends = Vec::new();
         for kind in [SolverKind::Generated, SolverKind::Handwritten] {
             let dynamics = solver_for_needs(&model, kind, false).unwrap_or_else(|e| panic!("{e}"));
-            let mut run = StrandRun::new(dynamics, &q0, tol).unwrap();
-            let (q, _) = run.advance(t_end).unwrap();
+            let mut run = Integrator::new(dynamics, &q0, tol).unwrap();
+            let (q, _) = run.advance_to(t_end).unwrap();
             ends.push(q.to_vec());
         }
         let diff: f64 = ends[0]

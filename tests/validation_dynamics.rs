@@ -2,9 +2,9 @@
 //! reached by integration, and hard cases (straight release, very curly) without failures.
 
 use hairhandle::dynamics::{Handwritten, StrandDynamics};
+use hairhandle::integrate::{Integrator, Tolerances};
 use hairhandle::model::kinematics::centreline;
 use hairhandle::model::{HairType, StrandModel};
-use hairhandle::simulation::{StrandRun, Tolerances};
 use hairhandle::statics::equilibrium;
 use hairhandle::validation::cantilever_omega;
 use nalgebra::{DMatrix, Matrix3, Vector3};
@@ -93,7 +93,7 @@ fn ida_oscillation_has_the_discrete_first_frequency() {
         atol: 1e-12,
         analytic_jacobian: true,
     };
-    let mut run = StrandRun::new(Box::new(Handwritten::new(model.clone())), &q0, tol).unwrap();
+    let mut run = Integrator::new(Box::new(Handwritten::new(model.clone())), &q0, tol).unwrap();
     // Upward zero crossings of the tip height over 3 periods, located by linear interpolation.
     let steps = 600;
     let dt = 3.0 * period / steps as f64;
@@ -101,7 +101,7 @@ fn ida_oscillation_has_the_discrete_first_frequency() {
     let mut crossings = vec![];
     for i in 1..=steps {
         let t = i as f64 * dt;
-        let (q, _) = run.advance(t).unwrap();
+        let (q, _) = run.advance_to(t).unwrap();
         let z = centreline(&model, q, L).0.z;
         if prev < 0.0 && z >= 0.0 {
             crossings.push(t - dt * z / (z - prev));
@@ -137,11 +137,11 @@ fn energy_is_conserved_and_drift_shrinks_with_tolerance() {
             atol: rtol * 1e-2,
             analytic_jacobian: true,
         };
-        let mut run = StrandRun::new(Box::new(Handwritten::new(model.clone())), &q0, tol).unwrap();
+        let mut run = Integrator::new(Box::new(Handwritten::new(model.clone())), &q0, tol).unwrap();
         let e0 = run.energy().total();
         let (mut drift, mut swing) = (0.0f64, 0.0f64);
         for i in 1..=100 {
-            run.advance(i as f64 * 2e-3).unwrap();
+            run.advance_to(i as f64 * 2e-3).unwrap();
             let e = run.energy();
             drift = drift.max((e.total() - e0).abs());
             swing = swing.max(e.kinetic);
@@ -170,13 +170,13 @@ fn integration_with_damping_settles_on_the_static_equilibrium() {
         atol: 1e-10,
         analytic_jacobian: true,
     };
-    let mut run = StrandRun::new(
+    let mut run = Integrator::new(
         Box::new(Handwritten::new(model.clone())),
         &vec![0.0; 2 * n],
         tol,
     )
     .unwrap();
-    let (q, v) = run.advance(3.0).unwrap();
+    let (q, v) = run.advance_to(3.0).unwrap();
     let tip_ida = centreline(&model, q, L).0;
     let tip_static = centreline(&model, &statics, L).0;
     assert!(v.iter().all(|x| x.abs() < 1e-3), "not at rest: {v:?}");
@@ -201,7 +201,7 @@ fn straight_release_and_very_curly_strands_run_without_failures() {
     for (name, model, min_move) in [("straight", straight, 1e-2), ("curly 500/m", curly, 1e-4)] {
         let q0 = model.rest.clone();
         let tip0 = centreline(&model, &q0, model.length()).0;
-        let mut run = StrandRun::new(
+        let mut run = Integrator::new(
             Box::new(Handwritten::new(model)),
             &q0,
             Tolerances::default(),
@@ -209,7 +209,7 @@ fn straight_release_and_very_curly_strands_run_without_failures() {
         .unwrap();
         for i in 1..=20 {
             let (q, v) = run
-                .advance(i as f64 * 0.01)
+                .advance_to(i as f64 * 0.01)
                 .unwrap_or_else(|e| panic!("{name}: {e}"));
             assert!(
                 q.iter().chain(v).all(|x| x.is_finite()),
@@ -220,7 +220,7 @@ fn straight_release_and_very_curly_strands_run_without_failures() {
         // centimetres in 0.2 s, the stiff 1.9 mm-radius helix sags by a few tenths of a mm.
         let moved = (run.centreline(1).last().unwrap() - tip0).norm();
         assert!(moved > min_move, "{name}: tip moved only {moved:e} m");
-        let s = run.stats().unwrap();
+        let s = run.counters().unwrap();
         println!(
             "{name}: {} steps, {} error-test and {} convergence failures",
             s.steps, s.error_test_fails, s.nonlinear_conv_fails

@@ -1,10 +1,11 @@
 //! `hairhandle`: simulate scenes and produce the reports from the command line.
 
 use clap::{Parser, Subcommand};
+use hairhandle::dynamics::NoLoad;
+use hairhandle::integrate::{IntegrateError, Integrator, Tolerances};
 use hairhandle::output::{FrameWriter, StrandSummary, Summary};
 use hairhandle::report::ReportCommand;
 use hairhandle::scene::Scene;
-use hairhandle::simulation::{FrameError, StrandRun, Tolerances};
 use hairhandle::solver::{solver_for_needs, SolverKind};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -179,13 +180,13 @@ fn simulate(
     for (model, q0) in &scene.strands {
         let dynamics = solver_for_needs(model, kind, false)?;
         let name = dynamics.name();
-        let mut run = StrandRun::with_step_budget(dynamics, q0, tol, step_budget)?;
+        let mut run = Integrator::with_step_budget(dynamics, NoLoad, q0, tol, step_budget)?;
         run.set_interrupt(stop.clone());
         summaries.push(StrandSummary::new(
             model.segments(),
             name,
             run.energy().total(),
-            &run.stats()?,
+            &run.ida_stats()?,
         ));
         runs.push(run);
     }
@@ -212,18 +213,18 @@ fn simulate(
         frame_energies.clear();
         for (i, run) in runs.iter_mut().enumerate() {
             let reached = if stop.load(Ordering::SeqCst) {
-                Err(FrameError::Interrupted {
+                Err(IntegrateError::Interrupted {
                     target: t,
                     reached: summary.t_end,
                 })
             } else if frame > 0 {
-                run.advance_frame(t)
+                run.advance_to(t).map(|_| ())
             } else {
                 Ok(())
             };
             match reached {
                 Ok(()) => {}
-                Err(FrameError::Interrupted { .. }) => {
+                Err(IntegrateError::Interrupted { .. }) => {
                     interrupted = true;
                     summary.outcome = format!(
                         "interrupted by Ctrl-C; the last complete frame is at t = {} s",
@@ -232,7 +233,7 @@ fn simulate(
                     break 'frames;
                 }
                 Err(e) => {
-                    budget_spent = matches!(e, FrameError::StepBudget { .. });
+                    budget_spent = matches!(e, IntegrateError::StepBudget { .. });
                     summary.outcome = format!("strand {i}: {e}");
                     break 'frames;
                 }
@@ -245,7 +246,7 @@ fn simulate(
         for ((s, run), e) in summary.strands.iter_mut().zip(&runs).zip(&frame_energies) {
             s.energy_final = *e;
             s.energy_max_change = s.energy_max_change.max((e - s.energy_initial).abs());
-            s.set_stats(&run.stats()?);
+            s.set_stats(&run.ida_stats()?);
         }
         summary.t_end = t;
         summary.frames = frame + 1;

@@ -38,6 +38,20 @@ pub trait Load: Send {
         let _ = (t, y, dynamics, res);
     }
 
+    /// The time (s) of the load's next jump (a force switched on) not yet passed with
+    /// [`Load::pass_jump`], if any. IDA stops exactly there, passes it and restarts from
+    /// consistent values: a DAE integrator must not step across a discontinuity; a fixed-step
+    /// method passes it once its evaluation time lies beyond it. A load that is continuous in
+    /// time has none (the default).
+    fn next_jump(&self) -> Option<f64> {
+        None
+    }
+
+    /// Switches to the load just after the jump at `t` (its right limit).
+    fn pass_jump(&mut self, t: f64) {
+        let _ = t;
+    }
+
     /// Adds the load's own derivatives `dF/dy + cj dF/dy'` to `jac`, after [`Load::apply`]
     /// and the equations' Jacobian at the same `(t, y)`. A load that does not depend on the
     /// state adds nothing (the default).

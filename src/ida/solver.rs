@@ -260,6 +260,11 @@ impl<P: DaeProblem> Ida<P> {
     /// Runs `IDASolve` in mode `task` and records where it stopped.
     fn solve(&mut self, t_out: f64, task: c_int) -> Result<State<'_>, IdaError> {
         self.validate_t_out(t_out, "t_out")?;
+        self.call_solve(t_out, task)
+    }
+
+    /// `IDASolve` without the checks of `solve`.
+    fn call_solve(&mut self, t_out: f64, task: c_int) -> Result<State<'_>, IdaError> {
         let mut tret = self.t_state;
         // SAFETY: live memory and output vectors of length n. Callbacks reach the user data
         // through IDA's pointer while `&mut self` keeps Rust code away from it.
@@ -300,6 +305,21 @@ impl<P: DaeProblem> Ida<P> {
     /// [`interpolate`](Ida::interpolate) at `t_frame`.
     pub fn step(&mut self, t_out: f64) -> Result<State<'_>, IdaError> {
         self.solve(t_out, sys::IDA_ONE_STEP)
+    }
+
+    /// The solution at `t`, which must lie within the last step (at or before
+    /// [`current_time`](Ida::current_time)), as `IDA_NORMAL` mode returns it (`IDASolve`
+    /// interpolates there with `IDAGetSolution` and takes no step). Unlike
+    /// [`solve_to`](Ida::solve_to) it may lie before the last output of
+    /// [`step`](Ida::step).
+    pub fn output_at(&mut self, t: f64) -> Result<State<'_>, IdaError> {
+        let tn = self.current_time()?;
+        if !(t.is_finite() && t <= tn) {
+            return Err(IdaError::InvalidInput(format!(
+                "output time t = {t} must be finite and not after IDA's time {tn}"
+            )));
+        }
+        self.call_solve(t, sys::IDA_NORMAL)
     }
 
     /// The solution at `t` interpolated from IDA's history (`IDAGetDky`); `t` must lie within
@@ -379,6 +399,14 @@ impl<P: DaeProblem> Ida<P> {
     /// may lie beyond the returned time.
     pub fn current_time(&self) -> Result<f64, IdaError> {
         self.get(sys::IDAGetCurrentTime, "IDAGetCurrentTime")
+    }
+
+    /// Internal steps taken since [`new`](Ida::new) or the last [`reinit`](Ida::reinit)
+    /// (`IDAGetNumSteps`), without reading the other counters.
+    pub fn steps(&self) -> Result<i64, IdaError> {
+        #[allow(clippy::useless_conversion)] // c_long is i32 on Windows, i64 here.
+        self.get(sys::IDAGetNumSteps, "IDAGetNumSteps")
+            .map(i64::from)
     }
 
     /// Counters and step sizes since [`new`](Ida::new) or the last [`reinit`](Ida::reinit).

@@ -17,9 +17,10 @@
 //! In effect the tooth carries the strand across and slides along it, which is what a comb does;
 //! what the user feels is the law on the tool velocity (see [`crate::interaction::haptic`]).
 
-use crate::dynamics::{ContactUnsupported, Load, PointForce, StrandDynamics, StrandProblem};
+use crate::dynamics::{ContactUnsupported, Load, PointForce, StrandDynamics};
 use crate::haptics::HapticCoefficients;
-use crate::ida::{Ida, IdaError, IdaOptions, IdaStats, Tolerance};
+use crate::ida::IdaError;
+use crate::integrate::{Counters, IntegrateError, Integrator, Settings, Tolerances};
 use crate::model::kinematics::{placement_at, segment_map, Placement};
 use crate::model::scalar::Dual;
 use crate::model::StrandModel;
@@ -198,31 +199,30 @@ impl StrandShape {
     }
 }
 
-/// One strand under IDA with an optional tool coupling.
+/// One strand under IDA with an optional tool coupling: the integrator configured with the
+/// [`ToolCoupling`] load, a stop at the end of every coupled frame and a per-frame budget.
 pub struct CoupledStrand {
-    ida: Ida<StrandProblem<ToolCoupling>>,
-    dofs: usize,
-    solver: String,
+    run: Integrator<ToolCoupling>,
 }
 
-/// Why a strand could not be built.
+/// IDA steps allowed per frame: a frame that needs more has stalled; fail it instead of hanging.
+const STEPS_PER_FRAME: i64 = 20_000;
+
+/// Why a strand could not be built or advanced.
 #[derive(Debug, thiserror::Error)]
 pub enum StrandError {
     /// No solver for the model.
     #[error(transparent)]
     Solver(#[from] SolverError),
-    /// IDA refused the initial state or options.
+    /// The integrator refused the initial state or options, or failed.
     #[error(transparent)]
-    Ida(#[from] IdaError),
-    /// The solver cannot take the tool's force.
-    #[error(transparent)]
-    Contact(#[from] ContactUnsupported),
+    Integrate(#[from] IntegrateError),
 }
 
 impl CoupledStrand {
     /// Starts `dynamics` at time `t0` from `(q, v)`, made consistent by
-    /// [`StrandProblem::consistent_start`] (the rates fixed by the algebraic rows of a singular
-    /// mass matrix are replaced, then `v'` solved for).
+    /// [`Integrator::start`]. A solver without the contact term is refused now, since the tool
+    /// touches the strand later.
     pub fn new(
         dynamics: Box<dyn StrandDynamics>,
         t0: f64,
@@ -231,116 +231,89 @@ impl CoupledStrand {
         rtol: f64,
         atol: f64,
     ) -> Result<Self, StrandError> {
-        let dofs = dynamics.model().dofs();
-        if q.len() != dofs || v.len() != dofs {
-            return Err(IdaError::InvalidInput(format!(
-                "state has {} + {} entries, the strand has {dofs} coordinates",
-                q.len(),
-                v.len()
-            ))
-            .into());
-        }
-        let y: Vec<f64> = q.iter().chain(v).copied().collect();
-        if y.iter().any(|x| !x.is_finite()) {
-            return Err(
-                IdaError::InvalidInput("initial state has a non-finite entry".into()).into(),
-            );
-        }
         let mut dynamics = dynamics;
-        // The tool touches the strand later: refuse a solver without the contact term now.
-        dynamics.set_contact(Some(PointForce {
-            s: 0.0,
-            force: Vector3::zeros(),
-        }))?;
-        dynamics.set_contact(None)?;
-        let name = dynamics.name();
+        dynamics
+            .set_contact(Some(PointForce {
+                s: 0.0,
+                force: Vector3::zeros(),
+            }))
+            .map_err(IntegrateError::from)?;
+        dynamics.set_contact(None).map_err(IntegrateError::from)?;
         let free = ToolCoupling {
             tool: None,
             last: None,
-            point_jac: DMatrix::zeros(3, dofs),
+            point_jac: DMatrix::zeros(3, dynamics.model().dofs()),
             force: Vector3::zeros(),
         };
-        let mut problem = StrandProblem::with_load(dynamics, free);
-        let (y, yp) = problem
-            .consistent_start(t0, &y)
-            .map_err(|e| IdaError::InvalidInput(e.to_string()))?;
-        let opts = IdaOptions {
-            rtol,
-            atol: Tolerance::Scalar(atol),
-            // A frame that needs more steps than this has stalled; fail it instead of hanging.
-            max_steps: Some(20_000),
-            ..IdaOptions::default()
+        let settings = Settings {
+            tol: Tolerances {
+                rtol,
+                atol,
+                analytic_jacobian: true,
+            },
+            steps_per_advance: STEPS_PER_FRAME,
+            ..Settings::default()
         };
         Ok(CoupledStrand {
-            ida: Ida::new(problem, t0, &y, &yp, &opts)?,
-            dofs,
-            solver: name,
+            run: Integrator::start(dynamics, free, t0, q, v, &settings)?,
         })
     }
 
     /// The solver's name.
     pub fn solver(&self) -> &str {
-        &self.solver
+        self.run.solver()
     }
 
     /// The model.
     pub fn model(&self) -> &StrandModel {
-        self.ida.problem().dynamics.model()
+        self.run.model()
     }
 
     /// Advances to `t1` (s) with `tool` coupled over the frame (or free). A coupled frame stops
     /// exactly at `t1`: beyond it the tool's motion is not known yet.
-    pub fn advance(&mut self, t1: f64, tool: Option<ToolSegment>) -> Result<(), IdaError> {
-        if let Some(seg) = &tool {
+    pub fn advance(&mut self, t1: f64, tool: Option<ToolSegment>) -> Result<(), IntegrateError> {
+        if tool.is_some() {
             // A free strand may have stepped past the frame start (IDA steps beyond its output
             // time and interpolates); a coupling that starts in its past needs a restart there.
-            if self.ida.current_time()? > seg.t0 + 1e-12 {
-                let t0 = self.ida.state().t;
-                let (y, yp) = {
-                    let s = self.ida.interpolate(t0)?;
-                    (s.y.to_vec(), s.yp.to_vec())
-                };
-                self.ida.reinit(t0, &y, &yp)?;
-            }
-            self.ida.set_stop_time(t1)?;
+            self.run.rewind_to_output()?;
+            self.run.set_stop_time(t1)?;
         }
-        self.ida.problem_mut().load.tool = tool;
+        let load = self.run.load_mut();
+        load.tool = tool;
         if tool.is_none() {
-            self.ida.problem_mut().load.force = Vector3::zeros();
+            load.force = Vector3::zeros();
         }
-        self.ida.solve_to(t1)?;
+        self.run.advance_to(t1)?;
         Ok(())
     }
 
     /// Time (s) of [`state`](Self::state).
     pub fn time(&self) -> f64 {
-        self.ida.state().t
+        self.run.time()
     }
 
     /// Curvatures `q` (rad/m) and rates `v` (rad/(m s)) at [`time`](Self::time).
     pub fn state(&self) -> (&[f64], &[f64]) {
-        self.ida.state().y.split_at(self.dofs)
+        self.run.state()
     }
 
     /// Last coupling force evaluated (N, on the fibre; zero when free).
     pub fn force(&self) -> Vector3<f64> {
-        self.ida.problem().load.force
+        self.run.load().force
     }
 
-    /// IDA's counters since the start (or the last restart), or the error of a getter that
-    /// could not read one.
-    pub fn stats(&self) -> Result<IdaStats, IdaError> {
-        self.ida.stats()
+    /// Work done since the start, summed over restarts, or the error of a getter that could
+    /// not read a counter.
+    pub fn counters(&self) -> Result<Counters, IdaError> {
+        self.run.counters()
     }
 
     /// The rest shape that makes the current shape a static equilibrium: `K (q - rest)` equals
     /// the generalized gravity force at `q` ("fix hairstyle"; plain `rest = q` would let the
     /// strand sag further under its weight).
     pub fn fixed_rest(&mut self) -> Vec<f64> {
-        let (q, _) = self.state();
-        let q = q.to_vec();
-        let dynamics = &mut self.ida.problem_mut().dynamics;
-        let mut model = dynamics.model().clone();
+        let q = self.state().0.to_vec();
+        let mut model = self.model().clone();
         // Generalized force at rest with the elastic term switched off: the rest shape = q.
         model.rest = q.clone();
         let mut probe = crate::dynamics::Handwritten::new(model.clone());

@@ -319,7 +319,7 @@ impl SimLoop {
             }
         }
         for (i, s) in self.strands.iter().enumerate() {
-            let st = match s.stats() {
+            let st = match s.counters() {
                 Ok(st) => st,
                 Err(e) => {
                     // A counter IDA cannot report is a fault, not zero work.
@@ -335,16 +335,8 @@ impl SimLoop {
             };
             let now = [st.steps, st.residual_evals, st.jacobian_evals].map(|x| x.max(0) as u64);
             let seen = &mut self.steps_seen[i];
-            // IDA's counters restart from 0 on a re-initialisation.
-            let d: Vec<u64> = (0..3)
-                .map(|k| {
-                    if now[k] >= seen[k] {
-                        now[k] - seen[k]
-                    } else {
-                        now[k]
-                    }
-                })
-                .collect();
+            // Counters are summed over the strand's restarts; a new strand starts from 0.
+            let d: Vec<u64> = (0..3).map(|k| now[k].saturating_sub(seen[k])).collect();
             let c = &mut self.frame.counters;
             c.ida_steps += d[0];
             c.ida_residuals += d[1];

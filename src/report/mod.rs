@@ -6,14 +6,14 @@
 //! their `quick` form). Everything is in SI units: time in s, positions in m, energies in J,
 //! curvatures in rad/m.
 //!
-//! Every integration of both reports goes through [`runner`], which drives the same IDA
-//! wrapper and the same consistent initial values as [`crate::simulation::StrandRun`] and adds
-//! what a report needs: a contact force scripted in time, a step budget (so that a hopeless run
-//! ends with a clear outcome in bounded time), samples of the centreline and the energy, and two
-//! fixed-step schemes of the kind real-time hair simulators use.
+//! Every integration of both reports goes through [`runner`], a configuration of
+//! [`crate::integrate`] (the same integrator as `hairhandle simulate` and the haptic coupling)
+//! that adds what a report needs: a contact force scripted in time, a step budget for the run
+//! (so that a hopeless run ends with a clear outcome in bounded time), samples of the
+//! centreline and the energy, and the fixed-step schemes.
 //!
-//! Solvers come from [`crate::solver::solver_for_needs`]; [`preferred_equations`] says which
-//! kind a report uses by default.
+//! Solvers come from [`crate::solver::solver_for_needs`]; [`crate::solver::preferred_kind`]
+//! says which kind a report uses by default, and every run records the equations' name.
 
 pub mod plot;
 pub mod runner;
@@ -22,8 +22,7 @@ pub mod stability;
 pub mod table;
 pub mod work_precision;
 
-use crate::model::StrandModel;
-use crate::solver::{find_kernels, required_terms, SolverError, SolverKind};
+use crate::solver::SolverError;
 use clap::Subcommand;
 use std::path::PathBuf;
 
@@ -135,16 +134,6 @@ fn command_line() -> String {
     let mut parts = vec!["hairhandle".to_string()];
     parts.extend(args.into_iter().skip(1));
     parts.join(" ")
-}
-
-/// The equations a report uses by default: generated when a compiled-in solver covers
-/// `model`, else hand-written.
-pub fn preferred_equations(model: &StrandModel, contact: bool) -> SolverKind {
-    if model.validate().is_ok() && find_kernels(model, required_terms(model, contact)).is_some() {
-        SolverKind::Generated
-    } else {
-        SolverKind::Handwritten
-    }
 }
 
 /// Why a report could not be produced.

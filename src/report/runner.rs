@@ -1,32 +1,25 @@
-//! Integrating one strand for a report: IDA (as [`crate::simulation::StrandRun`] does it) or a
-//! fixed-step scheme, with a scripted contact force, a step budget and sampled output.
+//! Integrating one strand for a report: a configuration of [`crate::integrate`] (IDA, or a
+//! fixed-step scheme) with a scripted contact force, a step budget for the whole run, and
+//! sampled, checked output.
 //!
 //! Units: time s, curvatures rad/m, positions m, energies J, forces N.
 //!
-//! Differences to `StrandRun`, all of them deliberate:
-//! - the contact force can depend on time ([`ContactScript`]); the IDA problem sets it from the
-//!   `t` of every residual and Jacobian evaluation, so a moving contact is exact in time;
-//! - a force switched on abruptly ([`ContactScript::Step`]) is a discontinuity: the integrator
-//!   stops exactly there (`IDASetStopTime`) and restarts from consistent values (`IDAReInit`),
-//!   as one must for a DAE. (`StrandRun::advance` in `IDA_NORMAL` mode returns values
-//!   interpolated inside a step that may extend beyond the output time, so a contact set after
-//!   it takes effect only from IDA's internal time on.)
-//! - a step budget: IDA is stepped one internal step at a time (`IDA_ONE_STEP`, the same steps
-//!   as `IDA_NORMAL`, samples interpolated inside the step that passes them), and a run that
-//!   would need more steps than the budget ends with [`Outcome::StepBudget`];
-//! - after every sample the state is checked for non-finite values and for a blow-up.
-//!
-//! Initial values are consistent in the same way as in `StrandRun`
-//! ([`StrandProblem::consistent_start`]), and IDA gets the same options apart from the budget.
+//! The scripted force is the problem's [`Load`]: it is set from the `t` of every evaluation, so
+//! a moving contact is exact in time, and a force switched on abruptly
+//! ([`ContactScript::Step`]) is a jump at which IDA stops and restarts from consistent values.
+//! IDA sizes its first step from the run's end ([`Settings::horizon`]); after every sample the
+//! state is checked for non-finite values and for a blow-up.
 
-use crate::dynamics::{
-    energy, ContactUnsupported, Energy, Load, PointForce, StrandDynamics, StrandProblem,
+use crate::dynamics::{energy, ContactUnsupported, Energy, Load, PointForce, StrandDynamics};
+use crate::ida::{IdaError, IdaFlag};
+pub use crate::integrate::Counters;
+use crate::integrate::{
+    FixedStep, FixedStepError, IntegrateError, Integrator, Scheme, Settings, Tolerances,
 };
-use crate::ida::{DaeProblem, Ida, IdaError, IdaFlag, IdaOptions, IdaStats, Tolerance};
 use crate::model::kinematics::polyline;
 use crate::model::StrandModel;
 use crate::solver::{solver_for_needs, SolverError, SolverKind};
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::Vector3;
 use std::borrow::Cow;
 use std::time::Instant;
 
@@ -84,14 +77,6 @@ impl ContactScript {
                 })
             }
             ContactScript::Step { t_on, s, force } => (t > t_on).then_some(PointForce { s, force }),
-        }
-    }
-
-    /// The contact just after the switch of a [`ContactScript::Step`].
-    fn switched_on(&self) -> Option<PointForce> {
-        match *self {
-            ContactScript::Step { s, force, .. } => Some(PointForce { s, force }),
-            ContactScript::Stroke { .. } => None,
         }
     }
 
@@ -186,6 +171,8 @@ pub enum OutcomeKind {
     NonFinite,
     /// `StepBudget`: the step budget ran out ([`Outcome::StepBudget`]).
     StepBudget,
+    /// `Interrupted`: the run's interrupt flag was set.
+    Interrupted,
     /// A SUNDIALS flag ([`IdaError::Solver`]), labelled with its SUNDIALS name.
     Ida(IdaFlag),
     /// Two ways of making the same request that should fail alike failed differently
@@ -204,6 +191,7 @@ impl OutcomeKind {
             OutcomeKind::NullPointer => "NullPointer".into(),
             OutcomeKind::NonFinite => "NonFinite".into(),
             OutcomeKind::StepBudget => "StepBudget".into(),
+            OutcomeKind::Interrupted => "Interrupted".into(),
             OutcomeKind::Ida(flag) => flag.name(),
             OutcomeKind::Differing(pair) => format!("{}/{}", pair[0], pair[1]).into(),
         }
@@ -231,6 +219,19 @@ impl From<&IdaError> for OutcomeKind {
             IdaError::Solver { flag, .. } => OutcomeKind::Ida(*flag),
             IdaError::InvalidInput(_) => OutcomeKind::InvalidInput,
             IdaError::NullPointer { .. } => OutcomeKind::NullPointer,
+        }
+    }
+}
+
+impl From<&IntegrateError> for OutcomeKind {
+    fn from(e: &IntegrateError) -> Self {
+        match e {
+            // No consistent start is a refused initial state, as a non-finite one is.
+            IntegrateError::InvalidInput(_) | IntegrateError::Start(_) => OutcomeKind::InvalidInput,
+            IntegrateError::Contact(_) => OutcomeKind::ContactUnsupported,
+            IntegrateError::StepBudget { .. } => OutcomeKind::StepBudget,
+            IntegrateError::Interrupted { .. } => OutcomeKind::Interrupted,
+            IntegrateError::Ida(e) => OutcomeKind::from(e),
         }
     }
 }
@@ -326,40 +327,6 @@ impl std::fmt::Display for Outcome {
                 write!(f, "non-finite state at t = {t:.6e} s without an error")
             }
         }
-    }
-}
-
-/// Work counters of a run (IDA's, summed over restarts; or the fixed-step scheme's own).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Counters {
-    /// Steps.
-    pub steps: i64,
-    /// Residual evaluations (for fixed-step schemes: force or residual evaluations).
-    pub residual_evals: i64,
-    /// Residual evaluations spent on difference-quotient Jacobians.
-    pub jacobian_residual_evals: i64,
-    /// Jacobian evaluations (for symplectic Euler: mass-matrix evaluations).
-    pub jacobian_evals: i64,
-    /// Matrix factorisations (LU or eigen-decompositions).
-    pub linear_setups: i64,
-    /// Local error test failures.
-    pub error_test_fails: i64,
-    /// Nonlinear iterations.
-    pub nonlinear_iters: i64,
-    /// Nonlinear convergence failures.
-    pub nonlinear_conv_fails: i64,
-}
-
-impl Counters {
-    fn add(&mut self, s: &IdaStats) {
-        self.steps += s.steps;
-        self.residual_evals += s.residual_evals;
-        self.jacobian_residual_evals += s.jacobian_residual_evals;
-        self.jacobian_evals += s.jacobian_evals;
-        self.linear_setups += s.linear_setups;
-        self.error_test_fails += s.error_test_fails;
-        self.nonlinear_iters += s.nonlinear_iters;
-        self.nonlinear_conv_fails += s.nonlinear_conv_fails;
     }
 }
 
@@ -486,6 +453,34 @@ struct Recorder<'a> {
 }
 
 impl Recorder<'_> {
+    /// Records the first sample of a started method, or its refusal to start; returns the
+    /// method and the outcome so far.
+    fn start<M>(
+        &mut self,
+        started: Result<M, IntegrateError>,
+        state: impl Fn(&M) -> (&[f64], &[f64]),
+    ) -> Option<(M, Outcome)> {
+        match started {
+            Ok(method) => {
+                let outcome = self.record_state(0.0, state(&method));
+                Some((method, outcome.unwrap_or(Outcome::Finished)))
+            }
+            Err(e) => {
+                self.out.outcome = Outcome::Rejected {
+                    kind: OutcomeKind::from(&e),
+                    message: e.to_string(),
+                };
+                None
+            }
+        }
+    }
+
+    /// [`record`](Self::record) of `(q, v)`.
+    fn record_state(&mut self, t: f64, (q, v): (&[f64], &[f64])) -> Option<Outcome> {
+        let y: Vec<f64> = q.iter().chain(v).copied().collect();
+        self.record(t, &y)
+    }
+
     /// Records the sample `(t, y)`; returns an outcome if the state is unusable.
     fn record(&mut self, t: f64, y: &[f64]) -> Option<Outcome> {
         let dofs = self.model.dofs();
@@ -508,7 +503,7 @@ impl Recorder<'_> {
 }
 
 /// The scripted contact as the strand's load: the script's force at the time of each
-/// evaluation (a step switches on once the integrator has restarted at its time).
+/// evaluation; a step is a jump, switched on once passed.
 struct ScriptedLoad {
     script: Option<ContactScript>,
     switched: bool,
@@ -521,14 +516,33 @@ impl Load for ScriptedLoad {
         _y: &[f64],
         dynamics: &mut dyn StrandDynamics,
     ) -> Result<(), ContactUnsupported> {
-        if let Some(script) = self.script {
-            let contact = match script {
-                ContactScript::Stroke { .. } => script.at(t),
-                ContactScript::Step { .. } => self.switched.then(|| script.switched_on()).flatten(),
-            };
-            dynamics.set_contact(contact)?;
+        match self.script {
+            None => Ok(()),
+            Some(script @ ContactScript::Stroke { .. }) => dynamics.set_contact(script.at(t)),
+            Some(ContactScript::Step { s, force, .. }) => {
+                dynamics.set_contact(self.switched.then_some(PointForce { s, force }))
+            }
         }
-        Ok(())
+    }
+
+    fn next_jump(&self) -> Option<f64> {
+        match self.script {
+            Some(ContactScript::Step { t_on, .. }) if !self.switched => Some(t_on),
+            _ => None,
+        }
+    }
+
+    fn pass_jump(&mut self, _t: f64) {
+        self.switched = true;
+    }
+}
+
+impl ScriptedLoad {
+    fn new(script: Option<ContactScript>) -> Self {
+        ScriptedLoad {
+            script,
+            switched: false,
+        }
     }
 }
 
@@ -548,9 +562,21 @@ pub fn integrate(spec: &RunSpec, method: Method) -> Trajectory {
                     rtol,
                     atol,
                     analytic_jacobian,
-                } => run_ida(spec, dynamics, rtol, atol, analytic_jacobian),
-                Method::SymplecticEuler { h } => run_fixed(spec, dynamics, h, false),
-                Method::LinearlyImplicitEuler { h } => run_fixed(spec, dynamics, h, true),
+                } => run_ida(
+                    spec,
+                    dynamics,
+                    Tolerances {
+                        rtol,
+                        atol,
+                        analytic_jacobian,
+                    },
+                ),
+                Method::SymplecticEuler { h } => {
+                    run_fixed(spec, dynamics, h, Scheme::SymplecticEuler)
+                }
+                Method::LinearlyImplicitEuler { h } => {
+                    run_fixed(spec, dynamics, h, Scheme::LinearlyImplicitEuler)
+                }
             },
         },
     };
@@ -596,242 +622,67 @@ fn check_spec(spec: &RunSpec) -> Result<(), Outcome> {
     }
 }
 
-fn run_ida(
-    spec: &RunSpec,
-    dynamics: Box<dyn StrandDynamics>,
-    rtol: f64,
-    atol: f64,
-    analytic: bool,
-) -> Trajectory {
-    let solver = dynamics.name();
-    let mut problem = StrandProblem::with_load(
-        dynamics,
-        ScriptedLoad {
-            script: spec.contact,
-            switched: false,
-        },
-    );
-    let switch = spec
-        .contact
-        .and_then(|c| c.switch_time())
-        .filter(|&t| t < spec.duration);
-    if switch.is_some_and(|t| t <= 0.0) {
-        problem.load.switched = true;
-    }
-    let y0: Vec<f64> = spec.q0.iter().chain(&spec.v0).copied().collect();
+fn run_ida(spec: &RunSpec, dynamics: Box<dyn StrandDynamics>, tol: Tolerances) -> Trajectory {
     let mut rec = Recorder {
         model: &spec.model,
         per_segment: spec.per_segment,
         out: Trajectory::empty(Outcome::Finished),
     };
-    rec.out.solver = solver;
-    if let Err(e) = problem.apply_load(0.0, &y0) {
-        rec.out.outcome = Outcome::Rejected {
-            kind: OutcomeKind::ContactUnsupported,
-            message: e.to_string(),
-        };
+    rec.out.solver = dynamics.name();
+    let settings = Settings {
+        tol,
+        // The run's budget is the one that counts; the per-call one never fires before it.
+        steps_per_advance: spec.step_budget,
+        total_steps: Some(spec.step_budget),
+        horizon: Some(spec.duration),
+    };
+    let load = ScriptedLoad::new(spec.contact);
+    let started = Integrator::start(dynamics, load, 0.0, &spec.q0, &spec.v0, &settings);
+    let Some((mut run, mut outcome)) = rec.start(started, |r| r.state()) else {
         return rec.out;
-    }
-    if y0.iter().any(|x| !x.is_finite()) {
-        rec.out.outcome = Outcome::Rejected {
-            kind: OutcomeKind::InvalidInput,
-            message: "initial state has a non-finite entry".into(),
-        };
-        return rec.out;
-    }
-    let (y0, yp0) = match problem.consistent_start(0.0, &y0) {
-        Ok(start) => start,
-        Err(e) => {
-            rec.out.outcome = Outcome::Rejected {
-                kind: OutcomeKind::InvalidInput,
-                message: e.to_string(),
-            };
-            return rec.out;
+    };
+    for k in 1..=spec.samples {
+        if !outcome.finished() {
+            break;
         }
-    };
-    let opts = IdaOptions {
-        rtol,
-        atol: Tolerance::Scalar(atol),
-        max_steps: Some(spec.step_budget),
-        use_analytic_jacobian: analytic,
-        ..IdaOptions::default()
-    };
-    let mut ida = match Ida::new(problem, 0.0, &y0, &yp0, &opts) {
-        Ok(ida) => ida,
-        Err(e) => {
-            rec.out.outcome = Outcome::Rejected {
-                kind: OutcomeKind::from(&e),
-                message: e.to_string(),
-            };
-            return rec.out;
-        }
-    };
-    if let Some(o) = rec.record(0.0, &y0) {
-        rec.out.outcome = o;
-        return rec.out;
-    }
-    let mut pending = switch.filter(|&t| t > 0.0);
-    if let Some(ts) = pending {
-        if let Err(e) = ida.set_stop_time(ts) {
-            rec.out.outcome = Outcome::Rejected {
-                kind: OutcomeKind::from(&e),
-                message: e.to_string(),
-            };
-            return rec.out;
-        }
-    }
-    let mut counters = Counters::default();
-    // Set once the counters could not be read: the outcome says so already.
-    let mut lost = false;
-    // The outcome of a failed step; `Err` if the counters could not be read either.
-    let fail = |e: IdaError, ida: &Ida<StrandProblem<ScriptedLoad>>, counters: &Counters| {
-        let stats = ida
-            .stats()
-            .map_err(|read| unreadable(ida, &read, &format!("after: {e}")))?;
-        let t = stats.current_time;
-        Ok(match &e {
-            IdaError::Solver {
-                flag: IdaFlag::TooMuchWork,
-                ..
-            } => Outcome::StepBudget {
-                t,
-                steps: counters.steps + stats.steps,
-            },
-            _ => Outcome::Failed {
-                t,
-                kind: OutcomeKind::from(&e),
-                message: e.to_string(),
-            },
-        })
-    };
-    // One internal step at a time (IDA_ONE_STEP: the same steps as IDA_NORMAL), so that the
-    // step budget is exact; samples are interpolated inside the step that passes them.
-    let times: Vec<f64> = (1..=spec.samples)
-        .map(|k| spec.duration * k as f64 / spec.samples as f64)
-        .collect();
-    let mut next = 0;
-    let mut outcome = Outcome::Finished;
-    'run: while next < times.len() {
-        let stats = match ida.stats() {
-            Ok(stats) => stats,
+        let t = spec.duration * k as f64 / spec.samples as f64;
+        match run.advance_to(t) {
+            Ok(state) => {
+                if let Some(o) = rec.record_state(t, state) {
+                    outcome = o;
+                }
+            }
+            Err(IntegrateError::StepBudget { reached, steps, .. }) => {
+                outcome = Outcome::StepBudget { t: reached, steps };
+            }
             Err(e) => {
-                (outcome, lost) = (unreadable(&ida, &e, "before a step"), true);
-                break 'run;
-            }
-        };
-        let steps = counters.steps + stats.steps;
-        if steps >= spec.step_budget {
-            outcome = Outcome::StepBudget {
-                t: stats.current_time,
-                steps,
-            };
-            break 'run;
-        }
-        // With a stop time at the switch, IDA stops exactly there.
-        if let Err(e) = ida.step(pending.unwrap_or(spec.duration)) {
-            match fail(e, &ida, &counters) {
-                Ok(o) => outcome = o,
-                Err(o) => (outcome, lost) = (o, true),
-            }
-            break 'run;
-        }
-        let tn = match ida.current_time() {
-            Ok(tn) => tn,
-            Err(e) => {
-                (outcome, lost) = (unreadable(&ida, &e, "after a step"), true);
-                break 'run;
-            }
-        };
-        while next < times.len() && times[next] <= tn {
-            let t = times[next];
-            let y = match ida.interpolate(t) {
-                Ok(state) => state.y.to_vec(),
-                Err(e) => {
-                    outcome = Outcome::Failed {
+                outcome = match run.current_time() {
+                    Ok(t) => Outcome::Failed {
                         t,
                         kind: OutcomeKind::from(&e),
                         message: e.to_string(),
-                    };
-                    break 'run;
-                }
-            };
-            if let Some(o) = rec.record(t, &y) {
-                outcome = o;
-                break 'run;
-            }
-            next += 1;
-        }
-        if let Some(ts) = pending.filter(|&ts| tn >= ts) {
-            // At the discontinuity: restart from consistent values with the force on.
-            pending = None;
-            let y = match ida.interpolate(ts) {
-                Ok(state) => state.y.to_vec(),
-                Err(e) => {
-                    outcome = Outcome::Failed {
-                        t: ts,
-                        kind: OutcomeKind::from(&e),
-                        message: e.to_string(),
-                    };
-                    break 'run;
-                }
-            };
-            match ida.stats() {
-                Ok(stats) => counters.add(&stats),
-                Err(e) => {
-                    (outcome, lost) = (unreadable(&ida, &e, "at the switch"), true);
-                    break 'run;
-                }
-            }
-            let problem = ida.problem_mut();
-            problem.load.switched = true;
-            if let Err(e) = problem.apply_load(ts, &y) {
-                outcome = Outcome::Failed {
-                    t: ts,
-                    kind: OutcomeKind::ContactUnsupported,
-                    message: e.to_string(),
+                    },
+                    Err(read) => unreadable(run.time(), &read, &format!("after: {e}")),
                 };
-                break 'run;
-            }
-            let (y, yp) = match problem.consistent_start(ts, &y) {
-                Ok(start) => start,
-                Err(e) => {
-                    outcome = Outcome::Failed {
-                        t: ts,
-                        kind: OutcomeKind::InvalidInput,
-                        message: e.to_string(),
-                    };
-                    break 'run;
-                }
-            };
-            if let Err(e) = ida.reinit(ts, &y, &yp) {
-                outcome = Outcome::Failed {
-                    t: ts,
-                    kind: OutcomeKind::from(&e),
-                    message: e.to_string(),
-                };
-                break 'run;
             }
         }
     }
-    if !lost {
-        match ida.stats() {
-            Ok(stats) => counters.add(&stats),
-            Err(e) => {
-                let context = format!("at the end of a run that was {outcome}");
-                outcome = unreadable(&ida, &e, &context);
-            }
+    match run.counters() {
+        Ok(c) => rec.out.counters = c,
+        Err(e) => {
+            let context = format!("at the end of a run that was {outcome}");
+            outcome = unreadable(run.time(), &e, &context);
         }
     }
-    rec.out.counters = counters;
     rec.out.outcome = outcome;
     rec.out
 }
 
 /// The outcome of a run whose IDA counters (or time) could not be read: a failure at the last
-/// output time, so that no report shows a 0 or a NaN as if it had been counted.
-fn unreadable<P: DaeProblem>(ida: &Ida<P>, e: &IdaError, context: &str) -> Outcome {
+/// output time `t`, so that no report shows a 0 or a NaN as if it had been counted.
+fn unreadable(t: f64, e: &IdaError, context: &str) -> Outcome {
     Outcome::Failed {
-        t: ida.state().t,
+        t,
         kind: OutcomeKind::from(e),
         message: format!("cannot read IDA's counters {context}: {e}"),
     }
@@ -839,9 +690,9 @@ fn unreadable<P: DaeProblem>(ida: &Ida<P>, e: &IdaError, context: &str) -> Outco
 
 fn run_fixed(
     spec: &RunSpec,
-    mut dynamics: Box<dyn StrandDynamics>,
+    dynamics: Box<dyn StrandDynamics>,
     h: f64,
-    implicit: bool,
+    scheme: Scheme,
 ) -> Trajectory {
     let mut rec = Recorder {
         model: &spec.model,
@@ -856,131 +707,60 @@ fn run_fixed(
         };
         return rec.out;
     }
-    let dofs = spec.model.dofs();
+    // A whole number of steps per output interval.
     let interval = spec.duration / spec.samples as f64;
     let per_sample = (interval / h).round().max(1.0) as usize;
     let h = interval / per_sample as f64;
     rec.out.fixed_step = Some(h);
-    let set_contact = |d: &mut dyn StrandDynamics, t: f64| match spec.contact {
-        Some(c) => d.set_contact(c.at(t)),
-        None => Ok(()),
+    let load = ScriptedLoad::new(spec.contact);
+    let started = FixedStep::start(dynamics, load, 0.0, &spec.q0, &spec.v0, scheme, h);
+    let Some((mut run, mut outcome)) = rec.start(started, |r| r.state()) else {
+        return rec.out;
     };
-    let mut y: Vec<f64> = spec.q0.iter().chain(&spec.v0).copied().collect();
-    if y.iter().any(|x| !x.is_finite()) {
-        rec.out.outcome = Outcome::Rejected {
-            kind: OutcomeKind::InvalidInput,
-            message: "initial state has a non-finite entry".into(),
-        };
-        return rec.out;
-    }
-    if let Err(e) = set_contact(dynamics.as_mut(), 0.0) {
-        rec.out.outcome = Outcome::Rejected {
-            kind: OutcomeKind::ContactUnsupported,
-            message: e.to_string(),
-        };
-        return rec.out;
-    }
-    let mut problem = StrandProblem::new(dynamics);
-    let mut yp = problem.consistent_yp(0.0, &y).expect("no load");
-    let mut c = Counters {
-        jacobian_evals: 1,
-        linear_setups: 1,
-        residual_evals: 1,
-        ..Counters::default()
-    };
-    if let Some(o) = rec.record(0.0, &y) {
-        rec.out.outcome = o;
-        return rec.out;
-    }
-    let mut jac = DMatrix::zeros(2 * dofs, 2 * dofs);
-    let mut res = vec![0.0; 2 * dofs];
-    let mut step = 0usize;
-    let mut outcome = Outcome::Finished;
     'samples: for k in 1..=spec.samples {
+        if !outcome.finished() {
+            break;
+        }
         for _ in 0..per_sample {
-            let t = step as f64 * h;
-            if step as i64 >= spec.step_budget {
-                outcome = Outcome::StepBudget {
-                    t,
-                    steps: step as i64,
+            let t = run.time();
+            let steps = run.counters().steps;
+            if steps >= spec.step_budget {
+                outcome = Outcome::StepBudget { t, steps };
+                break 'samples;
+            }
+            if let Err(e) = run.step() {
+                outcome = match e {
+                    FixedStepError::Singular => Outcome::BlewUp {
+                        t,
+                        why: e.to_string(),
+                    },
+                    FixedStepError::Load(e) => Outcome::Failed {
+                        t,
+                        kind: OutcomeKind::ContactUnsupported,
+                        message: e.to_string(),
+                    },
                 };
                 break 'samples;
             }
-            if implicit {
-                if let Err(e) = set_contact(problem.dynamics.as_mut(), t + h) {
-                    outcome = Outcome::Failed {
-                        t,
-                        kind: OutcomeKind::ContactUnsupported,
-                        message: e.to_string(),
-                    };
-                    break 'samples;
-                }
-                let trial: Vec<f64> = y.iter().zip(&yp).map(|(a, b)| a + h * b).collect();
-                problem.dynamics.residual(&trial, &yp, &mut res);
-                problem.dynamics.jacobian(1.0 / h, &trial, &yp, &mut jac);
-                c.residual_evals += 1;
-                c.jacobian_evals += 1;
-                c.linear_setups += 1;
-                let a = &jac * h;
-                let Some(d) = a.lu().solve(&DVector::from_column_slice(&res)) else {
-                    outcome = Outcome::BlewUp {
-                        t,
-                        why: "singular iteration matrix".into(),
-                    };
-                    break 'samples;
-                };
-                for (p, dp) in yp.iter_mut().zip(d.iter()) {
-                    *p -= dp;
-                }
-                for (x, p) in y.iter_mut().zip(&yp) {
-                    *x += h * p;
-                }
-            } else {
-                if let Err(e) = set_contact(problem.dynamics.as_mut(), t) {
-                    outcome = Outcome::Failed {
-                        t,
-                        kind: OutcomeKind::ContactUnsupported,
-                        message: e.to_string(),
-                    };
-                    break 'samples;
-                }
-                // v' = M^+ f(q, v): the pseudo-inverse of the consistent start.
-                let a = problem
-                    .consistent_yp(t, &y)
-                    .expect("no load")
-                    .split_off(dofs);
-                c.residual_evals += 1;
-                c.jacobian_evals += 1;
-                c.linear_setups += 1;
-                let (q, v) = y.split_at_mut(dofs);
-                for i in 0..dofs {
-                    v[i] += h * a[i];
-                    q[i] += h * v[i];
-                }
-            }
-            step += 1;
-            c.steps += 1;
-            let kmax = y[..dofs].iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            if y.iter().any(|x| !x.is_finite()) || kmax > BLOWUP_CURVATURE {
-                let why = if kmax.is_finite() && y.iter().all(|x| x.is_finite()) {
+            let (q, v) = run.state();
+            let kmax = q.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let finite = q.iter().chain(v).all(|x| x.is_finite());
+            if !finite || kmax > BLOWUP_CURVATURE {
+                let why = if kmax.is_finite() && finite {
                     format!("curvature {kmax:.3e} rad/m")
                 } else {
                     "non-finite state".into()
                 };
-                outcome = Outcome::BlewUp {
-                    t: step as f64 * h,
-                    why,
-                };
+                outcome = Outcome::BlewUp { t: run.time(), why };
                 break 'samples;
             }
         }
         let t = spec.duration * k as f64 / spec.samples as f64;
-        if let Some(o) = rec.record(t, &y) {
+        if let Some(o) = rec.record_state(t, run.state()) {
             outcome = o;
-            break 'samples;
         }
     }
-    rec.out.counters = c;
+    rec.out.counters = run.counters();
     rec.out.outcome = outcome;
     rec.out
 }

@@ -2,8 +2,8 @@
 //! observed one.
 //!
 //! Integrations run through [`super::runner`] (IDA with the options and consistent initial
-//! values of [`StrandRun`], plus a step budget) at `rtol = atol = 1e-6` unless a case says
-//! otherwise, on the equations users get by default ([`preferred_equations`]); invalid requests go through the public API ([`StrandRun`], [`solver_for_needs`]).
+//! values of [`Integrator`], plus a step budget) at `rtol = atol = 1e-6` unless a case says
+//! otherwise, on the equations users get by default ([`preferred_kind`]); invalid requests go through the public API ([`Integrator`], [`solver_for_needs`]).
 //! A case passes when its outcome is the expected one, no sample holds a NaN, and its energy
 //! check and any case-specific check hold. A panic anywhere is caught and reported as a failed
 //! case (it never stops the suite).
@@ -20,12 +20,13 @@ use super::runner::{
 };
 use super::scenes::tilted_strand;
 use super::table::{ms, sci, Table};
-use super::{create_dir, preferred_equations, progress_bar, write_file, ReportError};
-use crate::dynamics::PointForce;
-use crate::ida::{IdaError, IdaFlag};
+use super::{create_dir, progress_bar, write_file, ReportError};
+use crate::dynamics::{NoLoad, PointForce};
+use crate::ida::IdaFlag;
+use crate::integrate::{IntegrateError, Integrator, Settings, Tolerances};
 use crate::model::{HairType, StrandModel};
 use crate::scene::{rest_curvature, RestShape};
-use crate::simulation::{StrandRun, Tolerances};
+use crate::solver::preferred_kind;
 use crate::solver::{solver_for_needs, SolverError, SolverKind};
 use nalgebra::Vector3;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -193,7 +194,7 @@ fn run_spec(
     samples: usize,
     budget: i64,
 ) -> RunSpec {
-    let equations = preferred_equations(&model, true);
+    let equations = preferred_kind(&model, true);
     RunSpec {
         model,
         q0,
@@ -310,7 +311,7 @@ fn request(f: impl FnOnce() -> Result<String, Refusal> + 'static) -> Setup {
     Setup::Request(Box::new(f))
 }
 
-fn ida_kind(e: &IdaError) -> Refusal {
+fn ida_kind(e: &IntegrateError) -> Refusal {
     (OutcomeKind::from(e), e.to_string())
 }
 
@@ -318,13 +319,12 @@ fn solver_kind(e: &SolverError) -> Refusal {
     (OutcomeKind::from(e), e.to_string())
 }
 
-/// A fresh [`StrandRun`] of the tilted strand (N = 4) through the public API.
-fn fresh_run(tol: Tolerances) -> Result<StrandRun, Refusal> {
+/// A fresh [`Integrator`] of the tilted strand (N = 4) through the public API.
+fn fresh_run(tol: Tolerances) -> Result<Integrator, Refusal> {
     let m = tilted_strand(4);
     let q0 = vec![0.0; m.dofs()];
-    let d =
-        solver_for_needs(&m, preferred_equations(&m, true), true).map_err(|e| solver_kind(&e))?;
-    StrandRun::new(d, &q0, tol).map_err(|e| ida_kind(&e))
+    let d = solver_for_needs(&m, preferred_kind(&m, true), true).map_err(|e| solver_kind(&e))?;
+    Integrator::new(d, &q0, tol).map_err(|e| ida_kind(&e))
 }
 
 fn tol() -> Tolerances {
@@ -544,19 +544,19 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "request_zero_span",
             group: "request",
-            checked: "StrandRun::advance(0.0) right after StrandRun::new (t = 0)",
+            checked: "Integrator::advance_to(0.0) right after Integrator::new (t = 0)",
             expect: Expect::Typed(vec![OutcomeKind::InvalidInput]),
-            build: |_| request(|| fresh_run(tol())?.advance(0.0).map(|_| "advanced".into()).map_err(|e| ida_kind(&e))),
+            build: |_| request(|| fresh_run(tol())?.advance_to(0.0).map(|_| "advanced".into()).map_err(|e| ida_kind(&e))),
         },
         Case {
             name: "request_negative_span",
             group: "request",
-            checked: "StrandRun::advance(-1e-4) right after StrandRun::new (an end time before the start)",
+            checked: "Integrator::advance_to(-1e-4) right after Integrator::new (an end time before the start)",
             expect: Expect::Typed(vec![OutcomeKind::InvalidInput]),
             build: |_| {
                 request(|| {
                     let mut run = fresh_run(tol())?;
-                    let (q, _) = run.advance(-1e-4).map_err(|e| ida_kind(&e))?;
+                    let (q, _) = run.advance_to(-1e-4).map_err(|e| ida_kind(&e))?;
                     Ok(format!("accepted: integrated backwards to t = -1e-4 s (tip bend {:.3e} rad/m)", q[q.len() - 1]))
                 })
             },
@@ -564,52 +564,52 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "request_backwards_after_advance",
             group: "request",
-            checked: "StrandRun::advance(0.05) after advance(0.1)",
+            checked: "Integrator::advance_to(0.05) after advance_to(0.1)",
             expect: Expect::Typed(vec![OutcomeKind::InvalidInput]),
             build: |_| {
                 request(|| {
                     let mut run = fresh_run(tol())?;
-                    run.advance(0.1).map_err(|e| ida_kind(&e))?;
-                    run.advance(0.05).map(|_| "accepted".into()).map_err(|e| ida_kind(&e))
+                    run.advance_to(0.1).map_err(|e| ida_kind(&e))?;
+                    run.advance_to(0.05).map(|_| "accepted".into()).map_err(|e| ida_kind(&e))
                 })
             },
         },
         Case {
             name: "request_nan_end_time",
             group: "request",
-            checked: "StrandRun::advance(NaN)",
+            checked: "Integrator::advance_to(NaN)",
             expect: Expect::Typed(vec![OutcomeKind::InvalidInput]),
-            build: |_| request(|| fresh_run(tol())?.advance(f64::NAN).map(|_| "accepted".into()).map_err(|e| ida_kind(&e))),
+            build: |_| request(|| fresh_run(tol())?.advance_to(f64::NAN).map(|_| "accepted".into()).map_err(|e| ida_kind(&e))),
         },
         Case {
             name: "request_zero_tolerances",
             group: "request",
-            checked: "StrandRun::new with rtol = 0 and atol = 0",
+            checked: "Integrator::new with rtol = 0 and atol = 0",
             expect: Expect::Typed(vec![OutcomeKind::InvalidInput]),
             build: |_| request(|| fresh_run(Tolerances { rtol: 0.0, atol: 0.0, analytic_jacobian: true }).map(|_| "accepted".into())),
         },
         Case {
             name: "request_negative_tolerance",
             group: "request",
-            checked: "StrandRun::new with rtol = -1e-6",
+            checked: "Integrator::new with rtol = -1e-6",
             expect: Expect::Typed(vec![OutcomeKind::InvalidInput]),
             build: |_| request(|| fresh_run(Tolerances { rtol: -1e-6, atol: 1e-6, analytic_jacobian: true }).map(|_| "accepted".into())),
         },
         Case {
             name: "request_nan_initial_state",
             group: "request",
-            checked: "StrandRun::new with a NaN curvature in q0, and StrandRun::from_state with a NaN rate in v0",
+            checked: "Integrator::new with a NaN curvature in q0, and Integrator::start with a NaN rate in v0",
             expect: Expect::Typed(vec![OutcomeKind::InvalidInput]),
             build: |_| {
                 request(|| {
                     let m = tilted_strand(4);
                     let mut q0 = vec![0.0; m.dofs()];
                     q0[3] = f64::NAN;
-                    let d = || solver_for_needs(&m, preferred_equations(&m, false), false).map_err(|e| solver_kind(&e));
-                    let first = StrandRun::new(d()?, &q0, tol()).map(|_| ()).map_err(|e| ida_kind(&e));
+                    let d = || solver_for_needs(&m, preferred_kind(&m, false), false).map_err(|e| solver_kind(&e));
+                    let first = Integrator::new(d()?, &q0, tol()).map(|_| ()).map_err(|e| ida_kind(&e));
                     let mut v0 = vec![0.0; m.dofs()];
                     v0[0] = f64::NAN;
-                    let second = StrandRun::from_state(d()?, &vec![0.0; m.dofs()], &v0, tol()).map(|_| ()).map_err(|e| ida_kind(&e));
+                    let second = Integrator::start(d()?, NoLoad, 0.0, &vec![0.0; m.dofs()], &v0, &Settings::with_tolerances(tol())).map(|_| ()).map_err(|e| ida_kind(&e));
                     match (first, second) {
                         (Err(a), Err(b)) => Err((OutcomeKind::agreed(a.0, b.0), format!("{}; {}", a.1, b.1))),
                         _ => Ok("accepted a NaN initial state".into()),
@@ -620,13 +620,13 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "request_wrong_length",
             group: "request",
-            checked: "StrandRun::new with q0 of the wrong length",
+            checked: "Integrator::new with q0 of the wrong length",
             expect: Expect::Typed(vec![OutcomeKind::InvalidInput]),
             build: |_| {
                 request(|| {
                     let m = tilted_strand(4);
-                    let d = solver_for_needs(&m, preferred_equations(&m, false), false).map_err(|e| solver_kind(&e))?;
-                    StrandRun::new(d, &[0.0; 3], tol()).map(|_| "accepted".into()).map_err(|e| ida_kind(&e))
+                    let d = solver_for_needs(&m, preferred_kind(&m, false), false).map_err(|e| solver_kind(&e))?;
+                    Integrator::new(d, &[0.0; 3], tol()).map(|_| "accepted".into()).map_err(|e| ida_kind(&e))
                 })
             },
         },
@@ -652,7 +652,7 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "request_nan_contact_force",
             group: "request",
-            checked: "a NaN contact force set on a running StrandRun, then advance(0.01)",
+            checked: "a NaN contact force set on a running Integrator, then advance_to(0.01)",
             expect: Expect::Typed(
                 [IdaFlag::ErrFail, IdaFlag::ConvFail, IdaFlag::RepResErr, IdaFlag::ResFail, IdaFlag::LsetupFail, IdaFlag::FirstResFail]
                     .map(OutcomeKind::Ida)
@@ -664,9 +664,9 @@ pub fn cases() -> Vec<Case> {
                     run.dynamics()
                         .set_contact(Some(PointForce { s: 0.05, force: Vector3::new(f64::NAN, 0.0, 0.0) }))
                         .map_err(|e| (OutcomeKind::ContactUnsupported, e.to_string()))?;
-                    let (q, _) = run.advance(0.01).map_err(|e| ida_kind(&e))?;
+                    let (q, _) = run.advance_to(0.01).map_err(|e| ida_kind(&e))?;
                     if q.iter().any(|x| !x.is_finite()) {
-                        Err((OutcomeKind::NonFinite, "advance returned NaN without an error".into()))
+                        Err((OutcomeKind::NonFinite, "advance_to returned NaN without an error".into()))
                     } else {
                         Ok("accepted".into())
                     }

@@ -24,7 +24,8 @@ use super::runner::{
 };
 use super::scenes::{self, Scene, SCENES};
 use super::table::{median, ms, raw, sci, Table};
-use super::{create_dir, preferred_equations, progress_bar, write_file, ReportError};
+use super::{create_dir, progress_bar, write_file, ReportError};
+use crate::solver::preferred_kind;
 use crate::solver::{solver_for_needs, SolverError, SolverKind};
 use std::path::{Path, PathBuf};
 
@@ -495,7 +496,7 @@ fn run_scene(
         }
     }
     // Fixed-step schemes.
-    let equations = preferred_equations(&scene.model, contact);
+    let equations = preferred_kind(&scene.model, contact);
     for &h in steps {
         for method in [
             Method::SymplecticEuler { h },

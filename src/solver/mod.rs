@@ -197,6 +197,17 @@ fn find_compiled(model: &StrandModel, needs: Terms) -> Option<&'static Compiled>
         .min_by_key(|c| (c.set.key.terms().count(), c.set.key))
 }
 
+/// The kind of equations to use by default for `model`: generated when a compiled-in kernel
+/// set covers its terms (and `contact`), else hand-written. The choice is not silent: every
+/// solver names itself ([`StrandDynamics::name`]) and the runs record it.
+pub fn preferred_kind(model: &StrandModel, contact: bool) -> SolverKind {
+    if model.validate().is_ok() && find_kernels(model, required_terms(model, contact)).is_some() {
+        SolverKind::Generated
+    } else {
+        SolverKind::Handwritten
+    }
+}
+
 /// A solver for `model` that also supports a contact force (see [`solver_for_needs`]).
 pub fn solver_for(
     model: &StrandModel,
