@@ -200,7 +200,7 @@ impl StrandShape {
 }
 
 /// One strand under IDA with an optional tool coupling: the integrator configured with the
-/// [`ToolCoupling`] load, a stop at the end of every coupled frame and a per-frame budget.
+/// tool-coupling load, a stop at the end of every coupled frame and a per-frame budget.
 pub struct CoupledStrand {
     run: Integrator<ToolCoupling>,
 }

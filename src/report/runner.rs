@@ -103,7 +103,7 @@ pub enum Method {
     },
     /// Semi-implicit (symplectic) Euler with fixed step `h` (s):
     /// `v += h M(q)^+ f(q, v)`, then `q += h v`, with `M^+` the pseudo-inverse
-    /// of [`StrandProblem::consistent_yp`]; the scheme of most real-time hair simulators.
+    /// of [`crate::dynamics::StrandProblem::consistent_yp`]; the scheme of most real-time hair simulators.
     SymplecticEuler {
         /// Step (s).
         h: f64,
