@@ -6,8 +6,8 @@
 //! current hair type -> [`SafeDevice`](crate::haptics::SafeDevice) renders `-F_hap` ->
 //! [`ContactCommand`] to the simulation. Per simulation frame (>= 2 ms): the latest command ->
 //! every strand advanced by IDA with the tool coupled to the held strand
-//! ([`coupling`]) -> [`StrandFrame`] to the haptic loop (whose guard's watchdog it feeds) and
-//! to the user interface. All hand-offs are [triple buffers](mod@triple_buffer): no thread ever
+//! ([`CoupledStrand`]) -> [`StrandFrame`] to the haptic loop (whose guard's watchdog it feeds) and
+//! to the user interface. All hand-offs are [triple buffers](triple_buffer): no thread ever
 //! waits for another.
 //!
 //! Safety on this side: a solver failure latches [`Fault::SolverFailure`](crate::haptics::Fault)
@@ -15,21 +15,21 @@
 //! 50 ms), and every way out of the haptic thread (stop, device loss, panic, Ctrl-C) goes through
 //! the guard's shutdown.
 
-pub mod clock;
-pub mod coupling;
-pub mod haptic;
-pub mod messages;
+mod clock;
+mod coupling;
+mod haptic;
+mod messages;
 #[allow(unsafe_code)]
 // libc (signals, thread priority) and an Xlib probe, each with a SAFETY comment
 pub mod os;
-pub mod pointer;
-pub mod runner;
-pub mod schedule;
-pub mod simulation;
-pub mod stats;
-pub mod strokes;
-pub mod triple_buffer;
-pub mod wisp;
+mod pointer;
+mod runner;
+mod schedule;
+mod simulation;
+mod stats;
+mod strokes;
+mod triple_buffer;
+mod wisp;
 
 pub use self::clock::{Pacer, SessionClock};
 pub use self::coupling::{CoupledStrand, CouplingConfig, StrandShape, ToolSegment};

@@ -1,11 +1,11 @@
 //! The strand model: parameters, hair types, and Super-Helix kinematics.
 
-pub mod hair_type;
+mod hair_type;
 pub mod kinematics;
 pub mod quadrature;
 pub mod scalar;
 pub mod series;
-pub mod strand;
+mod strand;
 
 pub use hair_type::{FibreProperties, HairType};
-pub use strand::{ModelError, StrandModel};
+pub use strand::{ModelError, StrandModel, MAX_QUADRATURE};

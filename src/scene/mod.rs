@@ -674,7 +674,7 @@ impl Checker<'_> {
             ));
         }
         let quadrature = *s.quadrature.get_ref();
-        if !(1..=crate::model::strand::MAX_QUADRATURE).contains(&quadrature) {
+        if !(1..=crate::model::MAX_QUADRATURE).contains(&quadrature) {
             return Err(self.err(
                 &s.quadrature,
                 field("quadrature"),

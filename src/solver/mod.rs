@@ -13,7 +13,7 @@
 //! [`SolverError::NotGenerated`], whose message is the command that generates the set; there is
 //! no silent fallback, and every solver names its equations ([`StrandDynamics::name`]).
 
-pub mod ffamily;
+mod ffamily;
 mod recursion;
 pub use hairhandle_spec::spec;
 pub use spec::FwdLayout;
