@@ -1,7 +1,9 @@
 //! The IDA method: one strand problem integrated by SUNDIALS IDA.
 
 use super::{initial_state, BudgetScope, Counters, IntegrateError, Settings, Tolerances};
-use crate::dynamics::{energy, Energy, Load, NoLoad, StrandDynamics, StrandProblem};
+use crate::dynamics::{
+    energy, ContactUnsupported, Energy, Load, NoLoad, StrandDynamics, StrandProblem,
+};
 use crate::ida::{Ida, IdaError, IdaOptions, IdaStats, Tolerance};
 use crate::model::StrandModel;
 use nalgebra::Vector3;
@@ -210,6 +212,14 @@ impl<L: Load> Integrator<L> {
         self.ida.reinit(t, &y, &yp)?;
         self.ida_stop = None;
         Ok(())
+    }
+
+    /// Applies the load at the last output `(t, y)` (as an evaluation there would), e.g. to
+    /// read the force it exerts in the output state.
+    pub fn apply_load_at_output(&mut self) -> Result<(), ContactUnsupported> {
+        let t = self.ida.state().t;
+        let y = self.ida.state().y.to_vec();
+        self.ida.problem_mut().apply_load(t, &y)
     }
 
     /// Once `stop` is set, the next step (or residual evaluation) ends

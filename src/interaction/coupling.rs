@@ -1,21 +1,20 @@
 //! One strand integrated by IDA with the tool coupled to it at the contact.
 //!
-//! **Why the strand does not simply receive the device's force.** The force law's damping
-//! (`beta`, `f(gamma)`: 3-11 N s/m, tuned to be felt) is 4-5 orders of magnitude above what one
-//! simulated fibre (mass ~5e-7 kg, bending stiffness ~5e-9 N m^2) can push back: the same force
-//! applied to it would accelerate it at ~1e6 m/s^2, and any explicit (sample-and-hold) coupling
-//! of a damper that stiff is unstable at any practical rate. So the strand is coupled to the
-//! tool by the *same law* acting on the tool velocity relative to the strand material at the
-//! contact,
+//! The paper's law acts between the tooth and the wisp, on the tool velocity relative to the
+//! strand material at the contact,
 //!
-//! `F_strand = g(t) * k * (beta (I - n n^T) + f n n^T) (v_tool(t) - v_contact(q, v))`,
+//! `F_wisp = g(t) (beta (I - n n^T) + f n n^T) (v_tool(t) - v_contact(q, v))`.
 //!
-//! evaluated inside IDA's residual from the current state (so IDA treats it implicitly and it
-//! is stable for any gain), with the contact arclength and tool velocity interpolated linearly
-//! over the frame (so the forcing is continuous in time and IDA keeps its steps long).
-//! `k` ([`CouplingConfig::share`]) is the fibre's share of the law, `g` a ramp after attach.
-//! In effect the tooth carries the strand across and slides along it, which is what a comb does;
-//! what the user feels is the law on the tool velocity (see [`crate::interaction::haptic`]).
+//! Each simulated strand stands for `fibres` real ones ([`super::WispConfig::fibres`]) and
+//! receives `F_wisp / fibres`; the hand feels `-F_wisp` (see [`crate::interaction::haptic`]):
+//! one law, one relative velocity, action equal to reaction. The law's damping (3-11 N s/m,
+//! tuned to be felt) applied to one fibre (mass ~5e-7 kg) would accelerate it at ~1e6 m/s^2,
+//! and any explicit (sample-and-hold) coupling of a damper that stiff is unstable at any
+//! practical rate, so the strand's share is evaluated inside IDA's residual from the current
+//! state (IDA treats it implicitly: stable for any gain), with the contact arclength and tool
+//! velocity interpolated linearly over the frame (so the forcing is continuous in time and IDA
+//! keeps its steps long). `g` is a ramp after attach. In effect the tooth carries the strand
+//! across and slides along it, which is what a comb does.
 
 use crate::dynamics::{ContactUnsupported, Load, PointForce, StrandDynamics};
 use crate::haptics::HapticCoefficients;
@@ -30,10 +29,6 @@ use nalgebra::{DMatrix, Matrix3, Point3, Vector3};
 /// How the tool drives the strand it holds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CouplingConfig {
-    /// Fraction of the force law's damping that acts on the simulated fibre (dimensionless).
-    /// 1e-4 makes the contact follow the tooth within ~10 % while keeping the coupled system's
-    /// fastest mode (mass / damping ~ 1 ms) within what IDA steps over cheaply.
-    pub share: f64,
     /// Time (s) over which the coupling ramps in after an attach, so the strand is not hit by
     /// a velocity step.
     pub ramp: f64,
@@ -41,10 +36,7 @@ pub struct CouplingConfig {
 
 impl Default for CouplingConfig {
     fn default() -> Self {
-        CouplingConfig {
-            share: 1e-4,
-            ramp: 0.02,
-        }
+        CouplingConfig { ramp: 0.02 }
     }
 }
 
@@ -62,7 +54,7 @@ pub struct ToolSegment {
     pub s: [f64; 2],
     /// Coupling gain (0..=1, the attach ramp) at `t0` and `t1`.
     pub gain: [f64; 2],
-    /// Strand-side coefficients (N s/m), already multiplied by the share.
+    /// Strand-side coefficients (N s/m): the law's, divided by the wisp's fibres per strand.
     pub coefficients: HapticCoefficients,
 }
 
@@ -155,6 +147,34 @@ impl Load for ToolCoupling {
             let mut block = jac.view_mut((n, n), (n, n));
             block += jbj;
         }
+    }
+}
+
+/// The wisp's reaction on the tool at the end of a frame, and its local linear model: the
+/// force the hand feels is `force - damping (v - tool_velocity)` for a tool velocity `v` near
+/// the frame's (the law is linear in the tool velocity, so the model is exact for the law
+/// while the strand state is that of the frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ToolReaction {
+    /// The strand held.
+    pub strand: usize,
+    /// Arclength of the contact (m).
+    pub s: f64,
+    /// Simulation time of the frame (s).
+    pub time: f64,
+    /// Force of the wisp on the tool (N, world): minus the fibres times the force the law
+    /// applies to the simulated strand in the frame's state.
+    pub force: Vector3<f64>,
+    /// `-d force / d v_tool` (N s/m, world): the law's damping on the wisp, ramp included.
+    pub damping: Matrix3<f64>,
+    /// The tool velocity (m/s, world) `force` was evaluated for.
+    pub tool_velocity: Vector3<f64>,
+}
+
+impl ToolReaction {
+    /// The force (N, world) for tool velocity `v` (m/s, world).
+    pub fn at_velocity(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        self.force - self.damping * (v - self.tool_velocity)
     }
 }
 
@@ -300,6 +320,29 @@ impl CoupledStrand {
     /// Last coupling force evaluated (N, on the fibre; zero when free).
     pub fn force(&self) -> Vector3<f64> {
         self.run.load().force
+    }
+
+    /// The wisp's reaction on the tool in the current state, for a wisp of `fibres` fibres per
+    /// simulated strand; `None` when free.
+    pub fn reaction(
+        &mut self,
+        strand: usize,
+        fibres: f64,
+    ) -> Result<Option<ToolReaction>, ContactUnsupported> {
+        self.run.apply_load_at_output()?;
+        let t = self.run.time();
+        let load = self.run.load();
+        Ok(match (load.tool, load.last) {
+            (Some(tool), Some((s, b))) => Some(ToolReaction {
+                strand,
+                s,
+                time: t,
+                force: -load.force * fibres,
+                damping: b * fibres,
+                tool_velocity: tool.at(t).1,
+            }),
+            _ => None,
+        })
     }
 
     /// Work done since the start, summed over restarts, or the error of a getter that could

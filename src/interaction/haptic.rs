@@ -1,22 +1,35 @@
-//! One haptic tick: read the device, track the contact on the latest strand frame, evaluate the
-//! force law of the current hair type, send `-F_hap` through the safety guard, and tell the
-//! simulation where the tool is.
+//! One haptic tick: read the device, track the contact on the latest strand frame, render the
+//! wisp's reaction through the safety guard, and tell the simulation where the tool is.
 //!
-//! The force rendered is the paper's law on the tool velocity `t_dot` (sec. 3.3:
-//! `F_hap = beta t_dot_perp + f(gamma) t_dot_par`, perp and par relative to the strand tangent
-//! at the contact). The strand's own velocity is not subtracted: the tooth carries the fibre
-//! with it (see [`crate::interaction::coupling`]), so the relative velocity across the strand
-//! is ~0 and the law would vanish; `beta` is calibrated for the tool velocity.
+//! The force is the paper's law (sec. 3.3: `F = beta w_perp + f(gamma) w_par`, perp and par
+//! relative to the strand tangent at the contact) on the tool velocity relative to the strand
+//! material there, `w = v_tool - J(s) v`, applied by the simulation to the wisp, of which each
+//! simulated strand carries `1 / fibres` ([`WispConfig::fibres`](super::WispConfig)). Every
+//! frame publishes the wisp's reaction in its state ([`ToolReaction`]); the tick renders it at
+//! the tool's current velocity (the law is linear in it), so at a frame's instant the hand
+//! feels exactly minus the fibres times the force on the simulated strand: action equals
+//! reaction, up to the guard's limits. A strand that lags behind the tooth (stiffer, nearer the
+//! root) pushes back harder.
 
+use super::coupling::ToolReaction;
 use super::messages::{ContactCommand, ContactPoint, ControlState, StrandFrame, ToolState};
 use super::triple_buffer::{Publisher, Subscriber};
 use crate::haptics::{
-    haptic_force, Brush, Contact, ContactConfig, ContactEvent, ContactTracker, DeviceError,
+    split_velocity, Brush, Contact, ContactConfig, ContactEvent, ContactTracker, DeviceError,
     DeviceSample, Fault, ForceRequest, ForceSplit, GuardConfig, HapticCoefficients, HapticDevice,
     SafeDevice, Strand, DETACH_BUTTON,
 };
 use crate::model::HairType;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+
+/// `f` split along and across the unit tangent `n` (a zero tangent counts as across).
+fn split_force(f: &Vector3<f64>, n: &Vector3<f64>) -> ForceSplit {
+    let (parallel, perpendicular) = split_velocity(f, n);
+    ForceSplit {
+        perpendicular,
+        parallel,
+    }
+}
 
 /// Maps device coordinates to the world of the wisp (scale 1: a metre on the device is a
 /// metre on the hair, so the force law's damping is rendered unchanged).
@@ -99,8 +112,12 @@ pub struct TickReport {
     pub contact: Option<Contact>,
     /// A contact state change in this tick.
     pub event: Option<ContactEvent>,
-    /// The law's force on the strand, `F_hap` (world, N), before the guard; `None` when free.
+    /// The force on the wisp, minus the wisp's reaction of the latest frame at the current tool
+    /// velocity (world, N), split along and across the strand, before the guard; `None` when
+    /// free or before the first frame of a contact.
     pub law: Option<ForceSplit>,
+    /// The reaction the tick rendered.
+    pub reaction: Option<ToolReaction>,
     /// Force sent to the device (device axes, N).
     pub sent: Vector3<f64>,
     /// The sent force in world axes (N): what the user feels, `-F_hap` after the guard.
@@ -122,7 +139,6 @@ pub struct HapticLoop<D: HapticDevice> {
     frames: Subscriber<StrandFrame>,
     commands: Publisher<ContactCommand>,
     controls: ControlState,
-    coefficients: HapticCoefficients,
     previous: Option<DeviceSample>,
     seq: u64,
     failures_seen: u64,
@@ -162,7 +178,6 @@ impl<D: HapticDevice> HapticLoop<D> {
             frames,
             commands,
             controls,
-            coefficients: coefficients(controls.hair),
             previous: None,
             seq: 0,
             failures_seen: 0,
@@ -228,16 +243,26 @@ impl<D: HapticDevice> HapticLoop<D> {
         };
 
         let contact = self.tracker.contact().copied();
-        // The law uses coefficients within the guard's passive limit, and the request states
-        // that damping, so the guard does not scale the force a second time.
-        let limited = self.device.guard().limit_damping(self.coefficients);
-        let law = contact.map(|c| haptic_force(&limited, &tool.velocity, &c.tangent));
-        let request = match &law {
-            Some(split) => ForceRequest::viscous(
-                self.mapping.vector_to_device(&split.device_force()),
-                &limited,
-            ),
-            None => ForceRequest::none(),
+        // The wisp's reaction from the latest frame, for the strand the tool holds, at the
+        // tool's current velocity (its local model between frames).
+        let reaction = contact.and_then(|c| {
+            self.frames
+                .current()
+                .reaction
+                .filter(|r| r.strand == c.strand)
+        });
+        let felt_world = reaction.map(|r| r.at_velocity(&tool.velocity));
+        let law = contact
+            .zip(felt_world)
+            .map(|(c, f)| split_force(&-f, &c.tangent));
+        let request = match (felt_world, reaction) {
+            (Some(f), Some(r)) => ForceRequest {
+                force: self.mapping.vector_to_device(&f),
+                // The local model is a damper: the guard keeps it within its passive limit.
+                damping: r.damping.symmetric_eigenvalues().amax(),
+                in_contact: true,
+            },
+            _ => ForceRequest::none(),
         };
         let sent = self.device.command(t, &request)?;
 
@@ -261,6 +286,7 @@ impl<D: HapticDevice> HapticLoop<D> {
             contact,
             event,
             law,
+            reaction,
             sent,
             felt: self.mapping.vector_to_world(&sent),
             frame_seq,
@@ -274,7 +300,6 @@ impl<D: HapticDevice> HapticLoop<D> {
         if c.hair != old.hair || c.reset != old.reset {
             // The strands are rebuilt: whatever was held is gone.
             self.tracker.reset();
-            self.coefficients = coefficients(c.hair);
         }
         if c.detach != old.detach {
             self.tracker.request_detach();

@@ -1,7 +1,7 @@
 //! What the threads pass each other: the haptic thread's contact commands, the simulation's
 //! strand frames, and the user's controls.
 
-use super::coupling::StrandShape;
+use super::coupling::{StrandShape, ToolReaction};
 use crate::model::HairType;
 use nalgebra::{Point3, Vector3};
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU8, Ordering};
@@ -217,6 +217,8 @@ pub struct StrandFrame {
     pub fault: Option<SimFault>,
     /// Coupling force on the held strand (N), zero when free.
     pub strand_force: Vector3<f64>,
+    /// The wisp's reaction on the tool at [`time`](Self::time); `None` when free.
+    pub reaction: Option<ToolReaction>,
     /// Loop counters.
     pub counters: SimCounters,
     /// Name of the solver in use.
@@ -247,6 +249,7 @@ impl StrandFrame {
         self.failures = other.failures;
         self.fault.clone_from(&other.fault);
         self.strand_force = other.strand_force;
+        self.reaction = other.reaction;
         self.counters = other.counters;
         self.solver.clone_from(&other.solver);
     }

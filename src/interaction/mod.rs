@@ -32,7 +32,9 @@ mod triple_buffer;
 mod wisp;
 
 pub use self::clock::{Pacer, SessionClock};
-pub use self::coupling::{CoupledStrand, CouplingConfig, StrandShape, ToolSegment};
+pub use self::coupling::{
+    contact_velocity, CoupledStrand, CouplingConfig, StrandShape, ToolReaction, ToolSegment,
+};
 pub use self::haptic::{coefficients, HapticConfig, HapticLoop, TickReport, ToolMapping};
 pub use self::messages::{
     ContactCommand, ContactPoint, ControlState, Controls, SimCounters, SimFault, StrandFrame,

@@ -197,6 +197,16 @@ impl SimLoop {
         &self.frame.solver
     }
 
+    /// The model of strand `i`.
+    pub fn strand_model(&self, i: usize) -> Option<&StrandModel> {
+        self.strands.get(i).map(|s| s.model())
+    }
+
+    /// The state `(q, v)` of strand `i` at [`time`](Self::time).
+    pub fn strand_state(&self, i: usize) -> Option<(&[f64], &[f64])> {
+        self.strands.get(i).map(|s| s.state())
+    }
+
     /// The latest command (what [`step`](Self::step) would use).
     pub fn peek_command(&mut self) -> ContactCommand {
         *self.commands.latest()
@@ -251,7 +261,8 @@ impl SimLoop {
     }
 
     fn coefficients(&self) -> HapticCoefficients {
-        super::haptic::coefficients(self.hair).scaled(self.config.coupling.share)
+        // The law acts on the wisp; the simulated strand carries one fibre count's share of it.
+        super::haptic::coefficients(self.hair).scaled(1.0 / self.config.wisp.fibres)
     }
 
     /// Advances every strand to `cmd.time`; returns whether one failed.
@@ -289,12 +300,23 @@ impl SimLoop {
         });
         let mut failed = false;
         self.frame.strand_force = nalgebra::Vector3::zeros();
+        self.frame.reaction = None;
+        let fibres = self.config.wisp.fibres;
         for i in 0..self.strands.len() {
             let tool = segment.filter(|(k, _)| *k == i).map(|(_, s)| s);
-            match self.strands[i].advance(t1, tool) {
-                Ok(()) => {
-                    if tool.is_some() {
+            let advanced = self.strands[i].advance(t1, tool).and_then(|()| {
+                // The reaction in the frame's state: what the hand feels at this instant.
+                let reaction = match tool {
+                    Some(_) => self.strands[i].reaction(i, fibres)?,
+                    None => None,
+                };
+                Ok(reaction)
+            });
+            match advanced {
+                Ok(reaction) => {
+                    if reaction.is_some() {
                         self.frame.strand_force = self.strands[i].force();
+                        self.frame.reaction = reaction;
                     }
                 }
                 Err(e) => {

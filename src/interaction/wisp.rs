@@ -24,6 +24,12 @@ pub struct WispConfig {
     /// Give the cross-section its rotational inertia, so the mass matrix stays regular when
     /// combing pulls a strand straight (twist of a straight strand moves no mass otherwise).
     pub rotational_inertia: bool,
+    /// Wisp scale: the real fibres each simulated strand stands for (dimensionless, >= 1). The
+    /// force law acts on the wisp; each simulated strand receives `1 / fibres` of it (as one
+    /// fibre of the bundle) and the hand feels the whole. 1e4 (a bundle of ~8 mm diameter of
+    /// 70 um fibres) makes the contact follow the tooth within ~10 % while keeping the coupled
+    /// system's fastest mode (mass / damping ~ 1 ms) within what IDA steps over cheaply.
+    pub fibres: f64,
     /// IDA relative tolerance.
     pub rtol: f64,
     /// IDA absolute tolerance (rad/m, rad/(m s)).
@@ -42,11 +48,16 @@ impl Default for WispConfig {
             segments: 10,
             rest_bend: 20.0,
             rotational_inertia: true,
+            fibres: 1e4,
             rtol: 1e-4,
             atol: 1e-4,
         }
     }
 }
+
+/// Most fibres one simulated strand may stand for: 1e6 fibres of 70 um fill a bundle of 7 cm,
+/// a whole head's worth; more would make the strand's share of the law vanish below rounding.
+pub const MAX_FIBRES: f64 = 1e6;
 
 /// A wisp option out of range.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -79,6 +90,13 @@ impl WispConfig {
             if !(v.is_finite() && v > 0.0) {
                 return bad(field, v, "must be finite and > 0");
             }
+        }
+        if !(self.fibres.is_finite() && (1.0..=MAX_FIBRES).contains(&self.fibres)) {
+            return bad(
+                "fibres",
+                self.fibres,
+                "must be within 1..=1e6 (fibres per simulated strand)",
+            );
         }
         for (field, v) in [("spacing", self.spacing), ("rest_bend", self.rest_bend)] {
             if !(v.is_finite() && v >= 0.0) {

@@ -20,7 +20,7 @@ pub fn config_to_meta(c: &InteractionConfig) -> Vec<(String, String)> {
         kv("rtol", w.rtol.to_string()),
         kv("atol", w.atol.to_string()),
         kv("solver", c.sim.solver.to_string()),
-        kv("share", c.sim.coupling.share.to_string()),
+        kv("fibres", w.fibres.to_string()),
         kv("ramp", c.sim.coupling.ramp.to_string()),
         kv("period", c.period.to_string()),
         kv("sim_frame", c.sim_frame.to_string()),
@@ -52,7 +52,9 @@ pub fn config_from_meta(
             "rtol" => w.rtol = num()?,
             "atol" => w.atol = num()?,
             "solver" => c.sim.solver = v.parse::<SolverKind>().map_err(|e| bad(&e))?,
-            "share" => c.sim.coupling.share = num()?,
+            "fibres" => w.fibres = num()?,
+            // Recordings before the wisp scale gave the strand's share of the law instead.
+            "share" => w.fibres = 1.0 / num()?,
             "ramp" => c.sim.coupling.ramp = num()?,
             "period" => c.period = num()?,
             "sim_frame" => c.sim_frame = num()?,
@@ -63,14 +65,10 @@ pub fn config_from_meta(
     let ok = |x: f64| x.is_finite() && x > 0.0;
     if !(ok(c.period)
         && ok(c.sim_frame)
-        && c.sim.coupling.share.is_finite()
-        && c.sim.coupling.share >= 0.0
         && c.sim.coupling.ramp.is_finite()
         && c.sim.coupling.ramp >= 0.0)
     {
-        return Err(
-            "schedule settings: period and sim_frame must be > 0, share and ramp >= 0".to_owned(),
-        );
+        return Err("schedule settings: period and sim_frame must be > 0, ramp >= 0".to_owned());
     }
     Ok(c)
 }
