@@ -346,8 +346,9 @@ fn stall_zeroes_the_force_exactly_at_the_watchdog_timeout() {
 }
 
 /// Hair stiffer than the guard's damping limit (H2: beta 11.1 N s/m against a 5 N s/m limit):
-/// the loop scales the coefficients down to the limit once, and the guard, told the limited
-/// damping, sends that force unscaled (it scaled it by 5/11.1 a second time before).
+/// the tick renders the wisp's reaction with the law's damping, and the guard scales it down
+/// to its passive limit once, by 5 / 11.1 (before the reaction, both the loop and the guard
+/// scaled the force, so it was scaled twice).
 #[test]
 fn damping_above_the_guard_limit_is_scaled_once() {
     let (config, session) = config();
@@ -386,7 +387,7 @@ fn damping_above_the_guard_limit_is_scaled_once() {
         since = r.contact.map(|_| since.unwrap_or(t));
         // Fully ramped in (50 ms after the contact began) and well below the force clamp.
         if let (Some(law), Some(t0)) = (r.law, since) {
-            let expected = law.device_force().norm();
+            let expected = law.device_force().norm() * 5.0 / HairType::H2.properties().beta;
             if t - t0 > 0.06 && expected > 1e-3 && expected < 10.0 {
                 // Same vector up to the device mapping (a rotation): rounding only.
                 assert!(
