@@ -304,6 +304,7 @@ fn stall_zeroes_the_force_exactly_at_the_watchdog_timeout() {
         dev,
         &HapticConfig::default(),
         frame_rx,
+        sim.failure_signal(),
         cmd_tx,
         ControlState::new(HairType::H2),
     )
@@ -371,6 +372,7 @@ fn damping_above_the_guard_limit_is_scaled_once() {
         dev,
         &haptic_config,
         frame_rx,
+        sim.failure_signal(),
         cmd_tx,
         ControlState::new(HairType::H2),
     )

@@ -8,7 +8,9 @@
 //! with it (see [`crate::interaction::coupling`]), so the relative velocity across the strand
 //! is ~0 and the law would vanish; `beta` is calibrated for the tool velocity.
 
-use super::messages::{ContactCommand, ContactPoint, ControlState, StrandFrame, ToolState};
+use super::messages::{
+    ContactCommand, ContactPoint, ControlState, FailureSignal, StrandFrame, ToolState,
+};
 use super::triple_buffer::{Publisher, Subscriber};
 use crate::haptics::{
     haptic_force, Brush, Contact, ContactConfig, ContactEvent, ContactTracker, DeviceError,
@@ -107,6 +109,9 @@ pub struct TickReport {
     pub felt: Vector3<f64>,
     /// Frame the tick used.
     pub frame_seq: u64,
+    /// Solver failures the tick knew of when it sent the force: the frame's count, or more
+    /// when the simulation had announced a failure the frame does not report yet.
+    pub failures: u64,
     /// Latched fault, if any.
     pub fault: Option<Fault>,
     /// The command published to the simulation.
@@ -120,6 +125,7 @@ pub struct HapticLoop<D: HapticDevice> {
     tracker: ContactTracker,
     mapping: ToolMapping,
     frames: Subscriber<StrandFrame>,
+    failure_signal: FailureSignal,
     commands: Publisher<ContactCommand>,
     controls: ControlState,
     coefficients: HapticCoefficients,
@@ -140,11 +146,14 @@ pub fn coefficients(hair: HairType) -> HapticCoefficients {
 }
 
 impl<D: HapticDevice> HapticLoop<D> {
-    /// Wraps `device` in its safety guard and enables force output.
+    /// Wraps `device` in its safety guard and enables force output. `frames` and
+    /// `failure_signal` come from the same simulation ([`SimLoop::failure_signal`](
+    /// super::SimLoop::failure_signal)).
     pub fn new(
         device: D,
         config: &HapticConfig,
         frames: Subscriber<StrandFrame>,
+        failure_signal: FailureSignal,
         commands: Publisher<ContactCommand>,
         controls: ControlState,
     ) -> Result<Self, DeviceError> {
@@ -160,6 +169,7 @@ impl<D: HapticDevice> HapticLoop<D> {
             tracker: ContactTracker::new(config.brush.clone(), config.contact),
             mapping: config.mapping,
             frames,
+            failure_signal,
             commands,
             controls,
             coefficients: coefficients(controls.hair),
@@ -195,18 +205,16 @@ impl<D: HapticDevice> HapticLoop<D> {
         self.previous = Some(sample);
         let pose = self.mapping.pose(&tool.position);
 
-        let (event, frame_seq) = {
+        let (event, frame_seq, frame_failures) = {
             let frame = self.frames.current();
             if fresh {
                 self.device.sim_updated(frame.published_at);
             }
-            if frame.failures > self.failures_seen {
-                self.failures_seen = frame.failures;
-                self.device.raise(Fault::SolverFailure);
-                self.solver_fault_at = Some(self.controls.reset);
-            } else if let Some(at) = self.solver_fault_at {
-                // Cleared by a reset the simulation has carried out after the failure.
-                if frame.reset != at && frame.reset == self.controls.reset {
+            if let Some(at) = self.solver_fault_at {
+                // Cleared by a reset the simulation has carried out after the failure, when no
+                // failure came since.
+                let newer = self.known_failures(frame.failures) > self.failures_seen;
+                if frame.reset != at && frame.reset == self.controls.reset && !newer {
                     self.solver_fault_at = None;
                     self.device.clear_fault();
                     if self.device.info().has_force {
@@ -224,7 +232,11 @@ impl<D: HapticDevice> HapticLoop<D> {
                 })
                 .collect();
             let detach = sample.pressed(DETACH_BUTTON);
-            (self.tracker.update(t, &pose, &strands, detach), frame.seq)
+            (
+                self.tracker.update(t, &pose, &strands, detach),
+                frame.seq,
+                frame.failures,
+            )
         };
 
         let contact = self.tracker.contact().copied();
@@ -239,6 +251,14 @@ impl<D: HapticDevice> HapticLoop<D> {
             ),
             None => ForceRequest::none(),
         };
+        // Latest possible: a failure announced up to here is not rendered (the guard gives zero
+        // from this tick until a reset).
+        let failures = self.known_failures(frame_failures);
+        if failures > self.failures_seen {
+            self.failures_seen = failures;
+            self.device.raise(Fault::SolverFailure);
+            self.solver_fault_at = Some(self.controls.reset);
+        }
         let sent = self.device.command(t, &request)?;
 
         self.seq += 1;
@@ -264,9 +284,16 @@ impl<D: HapticDevice> HapticLoop<D> {
             sent,
             felt: self.mapping.vector_to_world(&sent),
             frame_seq,
+            failures,
             fault: self.device.guard().fault(),
             command,
         })
+    }
+
+    /// Solver failures known now: the frame's count, or the simulation's announcement when it
+    /// is ahead of its frames.
+    fn known_failures(&self, frame_failures: u64) -> u64 {
+        frame_failures.max(self.failure_signal.failures())
     }
 
     fn apply_controls(&mut self, c: &ControlState) {

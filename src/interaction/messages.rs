@@ -4,7 +4,8 @@
 use super::coupling::StrandShape;
 use crate::model::HairType;
 use nalgebra::{Point3, Vector3};
-use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU8, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicU8, Ordering};
+use std::sync::Arc;
 
 /// The tool in world coordinates.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -161,8 +162,39 @@ pub struct SimFault {
     pub strand: usize,
     /// Simulation time (s).
     pub time: f64,
+    /// Haptic clock time (s) read just after the failure was announced on the
+    /// [`FailureSignal`]: a tick whose clock reads later latches it (in a replay, the frame's
+    /// recorded stamp).
+    pub announced_at: f64,
     /// IDA's message.
     pub message: String,
+}
+
+/// The simulation's count of solver failures, announced the moment a strand fails: before the
+/// strand is restarted, the other strands are advanced and the frame reporting the failure is
+/// published. The haptic loop reads it just before it sends each force, so a failure zeroes
+/// the force from the first tick after the announcement instead of up to a frame later.
+/// Lock-free: one atomic counter that only grows.
+#[derive(Debug, Clone, Default)]
+pub struct FailureSignal(Arc<AtomicU64>);
+
+impl FailureSignal {
+    /// A signal with no failure announced.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Announces that `failures` failures have happened so far (a smaller count than one
+    /// already announced changes nothing).
+    pub fn announce(&self, failures: u64) {
+        // Release (with the Acquire of `failures`): a reader of the count sees what came before.
+        self.0.fetch_max(failures, Ordering::AcqRel);
+    }
+
+    /// Failures announced so far.
+    pub fn failures(&self) -> u64 {
+        self.0.load(Ordering::Acquire)
+    }
 }
 
 /// Counters of the simulation loop.

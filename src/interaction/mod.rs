@@ -10,10 +10,17 @@
 //! to the user interface. All hand-offs are [triple buffers](triple_buffer): no thread ever
 //! waits for another.
 //!
-//! Safety on this side: a solver failure latches [`Fault::SolverFailure`](crate::haptics::Fault)
-//! (zero force until a reset), a stalled simulation stops feeding the watchdog (zero force after
-//! 50 ms), and every way out of the haptic thread (stop, device loss, panic, Ctrl-C) goes through
-//! the guard's shutdown.
+//! Safety on this side, each bound exact and tested in `tests/interaction_safety.rs`:
+//! - a solver failure is announced on a [`FailureSignal`] the moment IDA gives up, before the
+//!   strand restarts and the frame reporting it is finished; the haptic loop reads the signal
+//!   just before it sends each force, so every tick whose clock reads later than the
+//!   announcement sends zero, and so does every tick after it until a reset
+//!   ([`Fault::SolverFailure`](crate::haptics::Fault) is latched);
+//! - a stalled simulation stops feeding the watchdog: a tick at time `t` sends zero whenever the
+//!   newest frame it has is stamped before `t - watchdog_timeout` (50 ms), so the first zero
+//!   comes at most one tick period after the timeout;
+//! - every way out of the haptic thread (stop, device loss, panic, Ctrl-C) goes through the
+//!   guard's shutdown.
 
 mod clock;
 mod coupling;
@@ -35,8 +42,8 @@ pub use self::clock::{Pacer, SessionClock};
 pub use self::coupling::{CoupledStrand, CouplingConfig, StrandShape, ToolSegment};
 pub use self::haptic::{coefficients, HapticConfig, HapticLoop, TickReport, ToolMapping};
 pub use self::messages::{
-    ContactCommand, ContactPoint, ControlState, Controls, SimCounters, SimFault, StrandFrame,
-    ToolState,
+    ContactCommand, ContactPoint, ControlState, Controls, FailureSignal, SimCounters, SimFault,
+    StrandFrame, ToolState,
 };
 pub use self::pointer::{pointer_device, PointerDevice, PointerSample};
 pub use self::runner::{

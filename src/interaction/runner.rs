@@ -10,7 +10,8 @@
 use super::clock::{Pacer, SessionClock};
 use super::haptic::{HapticConfig, HapticLoop, TickReport};
 use super::messages::{
-    ContactCommand, ControlState, Controls, SimCounters, StrandFrame, ToolState,
+    ContactCommand, ControlState, Controls, FailureSignal, SimCounters, SimFault, StrandFrame,
+    ToolState,
 };
 use super::schedule::{Schedule, StepLog, TickLog};
 use super::simulation::{DynamicsFactory, SimConfig, SimError, SimLoop};
@@ -235,6 +236,8 @@ pub struct SimOutcome {
     pub steps: Vec<StepLog>,
     /// Solver failures.
     pub failures: u64,
+    /// The last failure.
+    pub fault: Option<SimFault>,
 }
 
 /// A finished session.
@@ -295,6 +298,7 @@ impl Interaction {
             DeviceSlot::new(device, config.record),
             &config.haptic,
             frame_rx,
+            sim.failure_signal(),
             cmd_tx,
             controls.snapshot(),
         )?;
@@ -347,6 +351,7 @@ impl Interaction {
                                 ticks.push(TickLog {
                                     time: t,
                                     frame_seq: r.frame_seq,
+                                    failures: r.failures,
                                     controls,
                                     sent: r.sent,
                                 });
@@ -416,6 +421,7 @@ impl Interaction {
                 SimOutcome {
                     counters: sim.frame().counters,
                     failures: sim.frame().failures,
+                    fault: sim.frame().fault.clone(),
                     steps,
                 }
             })
@@ -519,6 +525,9 @@ pub struct Lockstep {
     timing: LockstepTiming,
     history: VecDeque<ContactCommand>,
     history_base: u64,
+    /// The simulation's, shared with the haptic loop; a replay announces what each recorded
+    /// tick knew.
+    failure_signal: FailureSignal,
 }
 
 impl Lockstep {
@@ -538,10 +547,12 @@ impl Lockstep {
             }
             None => SimLoop::new(config.sim.clone(), cmd_rx, vec![frame_tx, ui_tx], 0.0)?,
         };
+        let failure_signal = sim.failure_signal();
         let haptic = HapticLoop::new(
             DeviceSlot::new(device, config.record),
             &config.haptic,
             frame_rx,
+            failure_signal.clone(),
             cmd_tx,
             ControlState::new(hair),
         )?;
@@ -560,6 +571,7 @@ impl Lockstep {
             timing: LockstepTiming::default(),
             history,
             history_base: 0,
+            failure_signal,
         })
     }
 
@@ -618,6 +630,7 @@ impl Lockstep {
             self.schedule.ticks.push(TickLog {
                 time: t,
                 frame_seq: r.frame_seq,
+                failures: r.failures,
                 controls: *controls,
                 sent: r.sent,
             });
@@ -626,7 +639,9 @@ impl Lockstep {
     }
 
     /// Replays one recorded tick: first the simulation frames the original tick had seen,
-    /// each from the command it was computed from, then the tick at its recorded time.
+    /// each from the command it was computed from, then the tick at its recorded time, knowing
+    /// of the solver failures the original tick knew of (a failure is announced before the
+    /// frame that reports it, so a free-running tick can know of one its frame does not show).
     pub fn replay_tick(
         &mut self,
         log: &TickLog,
@@ -663,6 +678,8 @@ impl Lockstep {
             self.sim.step_with(&cmd, &mut || stamp);
             self.timing.sim += start.elapsed().as_secs_f64();
         }
+        // The replayed frames announced at most what the original tick knew.
+        self.failure_signal.announce(log.failures);
         let r = self.timed_tick(log.time, &log.controls)?;
         self.history.push_back(r.command);
         Ok(r)

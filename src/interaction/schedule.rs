@@ -7,11 +7,15 @@
 //! shortest round-trip form):
 //!
 //! ```text
-//! # hairhandle schedule v1
-//! # key=value                                       (session settings, free-form)
-//! T,time,frame_seq,hair,reset,fix,detach,fx,fy,fz   (one per haptic tick, in order)
-//! S,command_seq,published_at                       (one per simulation frame, in order)
+//! # hairhandle schedule v2
+//! # key=value                                                (session settings, free-form)
+//! T,time,frame_seq,failures,hair,reset,fix,detach,fx,fy,fz   (one per haptic tick, in order)
+//! S,command_seq,published_at                                (one per simulation frame, in order)
 //! ```
+//!
+//! Version 1 files (written before solver failures were announced ahead of their frame) have
+//! no `failures` field; they are read with the failures of each tick's frame, which is what
+//! such a tick knew.
 
 use super::messages::ControlState;
 use crate::model::HairType;
@@ -19,7 +23,8 @@ use nalgebra::Vector3;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-const MAGIC: &str = "# hairhandle schedule v1";
+const MAGIC: &str = "# hairhandle schedule v2";
+const MAGIC_V1: &str = "# hairhandle schedule v1";
 
 /// One haptic tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -28,6 +33,9 @@ pub struct TickLog {
     pub time: f64,
     /// Strand frame the tick used.
     pub frame_seq: u64,
+    /// Solver failures the tick knew of (see [`TickReport::failures`](super::TickReport)); 0 in
+    /// a version 1 file, where the frame's count applies.
+    pub failures: u64,
     /// Controls at the tick.
     pub controls: ControlState,
     /// Force sent (N, device axes).
@@ -91,9 +99,10 @@ impl Schedule {
             let c = &t.controls;
             let _ = writeln!(
                 s,
-                "T,{},{},{},{},{},{},{},{},{}",
+                "T,{},{},{},{},{},{},{},{},{},{}",
                 t.time,
                 t.frame_seq,
+                t.failures,
                 c.hair.name(),
                 c.reset,
                 c.fix,
@@ -134,10 +143,13 @@ impl Schedule {
             message,
         };
         let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
-        match lines.next() {
-            Some((_, l)) if l.trim_end() == MAGIC => {}
-            _ => return Err(err(1, format!("expected `{MAGIC}`"))),
-        }
+        // A version 1 tick line has no `failures` field.
+        let v1 = match lines.next() {
+            Some((_, l)) if l.trim_end() == MAGIC => false,
+            Some((_, l)) if l.trim_end() == MAGIC_V1 => true,
+            _ => return Err(err(1, format!("expected `{MAGIC}` (or `{MAGIC_V1}`)"))),
+        };
+        let tick_fields = if v1 { 10 } else { 11 };
         let mut out = Schedule::default();
         for (n, line) in lines {
             if line.trim().is_empty() {
@@ -164,19 +176,22 @@ impl Schedule {
                     .map_err(|e| err(n, format!("field {}: {e}", i + 1)))
             };
             match (f[0], f.len()) {
-                ("T", 10) => {
-                    let hair = HairType::parse(f[3])
-                        .ok_or_else(|| err(n, format!("unknown hair type `{}`", f[3])))?;
+                ("T", k) if k == tick_fields => {
+                    // Fields after `frame_seq` start one later in version 2.
+                    let o = usize::from(!v1);
+                    let hair = HairType::parse(f[3 + o])
+                        .ok_or_else(|| err(n, format!("unknown hair type `{}`", f[3 + o])))?;
                     out.ticks.push(TickLog {
                         time: num(1)?,
                         frame_seq: int(2)?,
+                        failures: if v1 { 0 } else { int(3)? },
                         controls: ControlState {
                             hair,
-                            reset: small(4)?,
-                            fix: small(5)?,
-                            detach: small(6)?,
+                            reset: small(4 + o)?,
+                            fix: small(5 + o)?,
+                            detach: small(6 + o)?,
                         },
-                        sent: Vector3::new(num(7)?, num(8)?, num(9)?),
+                        sent: Vector3::new(num(7 + o)?, num(8 + o)?, num(9 + o)?),
                     });
                 }
                 ("S", 3) => out.steps.push(StepLog {
@@ -186,7 +201,7 @@ impl Schedule {
                 _ => {
                     return Err(err(
                         n,
-                        "expected `T,` with 10 fields or `S,` with 3 fields".to_owned(),
+                        format!("expected `T,` with {tick_fields} fields or `S,` with 3 fields"),
                     ))
                 }
             }
@@ -206,6 +221,7 @@ mod tests {
             ticks: vec![TickLog {
                 time: 0.1 + 0.2,
                 frame_seq: 3,
+                failures: 1,
                 controls: ControlState {
                     hair: HairType::GC3,
                     reset: 1,
@@ -221,10 +237,38 @@ mod tests {
         };
         let back = Schedule::parse_from("x", &s.to_text()).unwrap();
         assert_eq!(back, s);
-        let bad = format!("{MAGIC}\nT,1,2,H9,0,0,0,0,0,0\n");
+        let bad = format!("{MAGIC}\nT,1,2,0,H9,0,0,0,0,0,0\n");
         let e = Schedule::parse_from("f.sched", &bad)
             .unwrap_err()
             .to_string();
         assert!(e.contains("f.sched, line 2") && e.contains("H9"), "{e}");
+        // A version 2 tick line without its failures field is refused, naming the count.
+        let short = format!("{MAGIC}\nT,1,2,GC3,0,0,0,0,0,0\n");
+        let e = Schedule::parse_from("f.sched", &short)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 2") && e.contains("11 fields"), "{e}");
+    }
+
+    #[test]
+    fn version_1_files_are_read_without_failures() {
+        let v1 = format!("{MAGIC_V1}\nT,0.5,3,GC3,1,2,0,0.25,-0,1e-300\nS,2,0.25\n");
+        let s = Schedule::parse_from("old.sched", &v1).unwrap();
+        assert_eq!(
+            s.ticks,
+            vec![TickLog {
+                time: 0.5,
+                frame_seq: 3,
+                failures: 0,
+                controls: ControlState {
+                    hair: HairType::GC3,
+                    reset: 1,
+                    fix: 2,
+                    detach: 0,
+                },
+                sent: Vector3::new(0.25, -0.0, 1e-300),
+            }]
+        );
+        assert_eq!(s.steps.len(), 1);
     }
 }

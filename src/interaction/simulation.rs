@@ -7,7 +7,7 @@
 //! which is what makes a session replayable sample for sample.
 
 use super::coupling::{CoupledStrand, CouplingConfig, StrandError, StrandShape, ToolSegment};
-use super::messages::{ContactCommand, SimCounters, SimFault, StrandFrame};
+use super::messages::{ContactCommand, FailureSignal, SimCounters, SimFault, StrandFrame};
 use super::triple_buffer::{Publisher, Subscriber};
 use super::wisp::{settle, WispConfig};
 use crate::dynamics::StrandDynamics;
@@ -109,6 +109,7 @@ pub struct SimLoop {
     equilibria: HashMap<HairType, Vec<f64>>,
     commands: Subscriber<ContactCommand>,
     outputs: Vec<Publisher<StrandFrame>>,
+    failure_signal: FailureSignal,
     frame: StrandFrame,
     last: ContactCommand,
     attached_at: f64,
@@ -157,6 +158,7 @@ impl SimLoop {
             equilibria: HashMap::new(),
             commands,
             outputs,
+            failure_signal: FailureSignal::new(),
             frame: StrandFrame::default(),
             last: ContactCommand::initial(hair),
             attached_at: 0.0,
@@ -180,6 +182,12 @@ impl SimLoop {
     /// Simulation time (s).
     pub fn time(&self) -> f64 {
         self.time
+    }
+
+    /// Where this loop announces solver failures the moment they happen (for the haptic loop,
+    /// see [`FailureSignal`]).
+    pub fn failure_signal(&self) -> FailureSignal {
+        self.failure_signal.clone()
     }
 
     /// The last frame published.
@@ -210,8 +218,9 @@ impl SimLoop {
     }
 
     /// Applies `cmd`'s controls, integrates every strand to `cmd.time` and publishes the frame,
-    /// stamped with `stamp()` (called just before publishing). A solver failure restarts that
-    /// strand at its rest equilibrium and is reported in the frame.
+    /// stamped with `stamp()` (called just before publishing). A solver failure is announced on
+    /// the [`FailureSignal`] at once (its time also read from `stamp()`), then that strand is
+    /// restarted at its rest equilibrium and the failure is reported in the frame.
     pub fn step_with(
         &mut self,
         cmd: &ContactCommand,
@@ -221,16 +230,16 @@ impl SimLoop {
         let mut failed = false;
         let c = cmd.controls;
         if c.hair != self.hair || c.reset != self.frame.reset {
-            failed |= self.rebuild_or_report(c.hair);
+            failed |= self.rebuild_or_report(c.hair, stamp);
             self.frame.reset = c.reset;
             self.frame.fix = c.fix;
         } else if c.fix != self.frame.fix {
-            failed |= self.fix_hairstyle();
+            failed |= self.fix_hairstyle(stamp);
             self.frame.fix = c.fix;
         }
         let advanced = (cmd.time - self.time).max(0.0);
         if advanced > 0.0 {
-            failed |= self.integrate(cmd);
+            failed |= self.integrate(cmd, stamp);
             self.time = cmd.time;
         }
         self.last = *cmd;
@@ -254,8 +263,24 @@ impl SimLoop {
         super::haptic::coefficients(self.hair).scaled(self.config.coupling.share)
     }
 
+    /// Counts a failure of `strand` at simulation time `time`, announces it to the haptic loop
+    /// at once, then reads the announcement's time from `stamp` and records the fault for the
+    /// frame.
+    fn fail(&mut self, strand: usize, time: f64, message: String, stamp: &mut dyn FnMut() -> f64) {
+        self.frame.failures += 1;
+        self.failure_signal.announce(self.frame.failures);
+        // Read after the announcement: a tick whose clock reads later has seen it.
+        let announced_at = stamp();
+        self.frame.fault = Some(SimFault {
+            strand,
+            time,
+            announced_at,
+            message,
+        });
+    }
+
     /// Advances every strand to `cmd.time`; returns whether one failed.
-    fn integrate(&mut self, cmd: &ContactCommand) -> bool {
+    fn integrate(&mut self, cmd: &ContactCommand, stamp: &mut dyn FnMut() -> f64) -> bool {
         let (t0, t1) = (self.time, cmd.time);
         let prev = self.last.contact;
         let segment = cmd.contact.map(|c| {
@@ -299,12 +324,7 @@ impl SimLoop {
                 }
                 Err(e) => {
                     failed = true;
-                    self.frame.failures += 1;
-                    self.frame.fault = Some(SimFault {
-                        strand: i,
-                        time: t1,
-                        message: e.to_string(),
-                    });
+                    self.fail(i, t1, e.to_string(), stamp);
                     // Keep the wisp alive (the display, the other strands); the haptic side has
                     // latched the fault and renders no force until a reset.
                     let restart = self
@@ -318,18 +338,13 @@ impl SimLoop {
                 }
             }
         }
+        let mut failures = Vec::new();
         for (i, s) in self.strands.iter().enumerate() {
             let st = match s.counters() {
                 Ok(st) => st,
                 Err(e) => {
                     // A counter IDA cannot report is a fault, not zero work.
-                    failed = true;
-                    self.frame.failures += 1;
-                    self.frame.fault = Some(SimFault {
-                        strand: i,
-                        time: t1,
-                        message: format!("cannot read IDA's counters: {e}"),
-                    });
+                    failures.push((i, format!("cannot read IDA's counters: {e}")));
                     continue;
                 }
             };
@@ -342,6 +357,10 @@ impl SimLoop {
             c.ida_residuals += d[1];
             c.ida_jacobians += d[2];
             *seen = now;
+        }
+        for (i, message) in failures {
+            failed = true;
+            self.fail(i, t1, message, stamp);
         }
         failed
     }
@@ -393,16 +412,11 @@ impl SimLoop {
         Ok(())
     }
 
-    fn rebuild_or_report(&mut self, hair: HairType) -> bool {
+    fn rebuild_or_report(&mut self, hair: HairType, stamp: &mut dyn FnMut() -> f64) -> bool {
         match self.rebuild(hair) {
             Ok(()) => false,
             Err(e) => {
-                self.frame.failures += 1;
-                self.frame.fault = Some(SimFault {
-                    strand: 0,
-                    time: self.time,
-                    message: e.to_string(),
-                });
+                self.fail(0, self.time, e.to_string(), stamp);
                 true
             }
         }
@@ -410,7 +424,7 @@ impl SimLoop {
 
     /// Makes every strand's current shape its rest shape (gravity-compensated, see
     /// [`CoupledStrand::fixed_rest`]) and restarts it from its current state.
-    fn fix_hairstyle(&mut self) -> bool {
+    fn fix_hairstyle(&mut self, stamp: &mut dyn FnMut() -> f64) -> bool {
         let mut failed = false;
         for i in 0..self.strands.len() {
             let rest = self.strands[i].fixed_rest();
@@ -426,12 +440,7 @@ impl SimLoop {
                 }
                 Err(e) => {
                     failed = true;
-                    self.frame.failures += 1;
-                    self.frame.fault = Some(SimFault {
-                        strand: i,
-                        time: self.time,
-                        message: e.to_string(),
-                    });
+                    self.fail(i, self.time, e.to_string(), stamp);
                 }
             }
         }
