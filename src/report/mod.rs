@@ -33,7 +33,8 @@ pub enum ReportCommand {
     /// analytic and difference-quotient Jacobian, quadrature orders) and fixed-step schemes,
     /// against a tight reference; writes Markdown, CSV and a log-log plot.
     WorkPrecision {
-        /// Output folder (created if missing).
+        /// Output folder (created if missing). `--out docs/work-precision` (the full run)
+        /// writes the committed tables, which `tests/docs_current.rs` checks.
         #[arg(long, default_value = "out/work-precision")]
         out: PathBuf,
         /// Scenes to run (repeat the option or separate by commas): hanging, curly,
@@ -51,7 +52,8 @@ pub enum ReportCommand {
     /// The stability suite: stiff, singular, extreme and invalid cases, each with what was
     /// checked and its outcome; writes Markdown and CSV.
     Stability {
-        /// Output folder (created if missing).
+        /// Output folder (created if missing). `--out docs` writes the committed tables,
+        /// which `tests/docs_current.rs` checks.
         #[arg(long, default_value = "out/stability")]
         out: PathBuf,
         /// Cases to run (repeat or separate by commas). Default: all.

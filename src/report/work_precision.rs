@@ -145,6 +145,14 @@ impl Row {
             s => format!("{s} {} G{}", self.equations, self.quadrature),
         }
     }
+
+    /// [`variant`](Self::variant), marked `(vs G8)` in the quadrature comparison.
+    pub fn sweep_label(&self) -> String {
+        match self.family {
+            Family::Quadrature => format!("{} (vs G8)", self.variant()),
+            _ => self.variant(),
+        }
+    }
 }
 
 /// The reference and its check for one scene.
@@ -224,6 +232,23 @@ fn ida(rtol: f64, analytic: bool) -> Method {
         atol: rtol,
         analytic_jacobian: analytic,
     }
+}
+
+/// Columns of the fastest-run table that are chosen or written from wall times.
+const FASTEST_TIMED: [&str; 3] = [
+    "fastest run",
+    "fastest IDA handwritten analytic G4",
+    "symplectic Euler 1 ms",
+];
+
+/// Whether a column of this report's tables (Markdown or CSV) holds a wall time or something
+/// derived from one (which run was fastest, how often a run was timed). Those cells differ
+/// from run to run; every other cell is deterministic (`tests/docs_current.rs` masks exactly
+/// these columns when it compares a fresh run with the committed tables).
+pub fn is_timing_column(header: &str) -> bool {
+    header.contains("(ms)")
+        || matches!(header, "wall_median_s" | "wall_min_s" | "repeats")
+        || FASTEST_TIMED.contains(&header)
 }
 
 /// Runs longer than this (s) are timed once: their timing noise is small anyway.
@@ -675,15 +700,68 @@ impl Report {
         t
     }
 
+    /// The IDA sweeps of `scene` as two matrices, one row per variant and one column per
+    /// tolerance: the time-series error (m; the outcome where there is none), and the median
+    /// wall time (ms).
+    pub fn sweep_tables(&self, scene: &str) -> (Table, Table) {
+        let rows: Vec<&Row> = self
+            .rows
+            .iter()
+            .filter(|r| r.scene == scene && r.scheme == "ida" && r.rtol.is_some())
+            .collect();
+        let (mut variants, mut rtols): (Vec<String>, Vec<f64>) = (Vec::new(), Vec::new());
+        for r in &rows {
+            let v = r.sweep_label();
+            if !variants.contains(&v) {
+                variants.push(v);
+            }
+            let x = r.rtol.unwrap_or(f64::NAN);
+            if !rtols.contains(&x) {
+                rtols.push(x);
+            }
+        }
+        let header = |unit: &str| {
+            let mut h = vec!["variant".to_string()];
+            h.extend(rtols.iter().map(|x| format!("{x:.0e}{unit}")));
+            h
+        };
+        let (mut errors, mut walls) = (Table::default(), Table::default());
+        errors.header = header("");
+        walls.header = header(" (ms)");
+        for v in &variants {
+            let (mut e, mut w) = (vec![v.clone()], vec![v.clone()]);
+            for &x in &rtols {
+                let r = rows
+                    .iter()
+                    .find(|r| r.rtol == Some(x) && r.sweep_label() == *v);
+                e.push(match r {
+                    Some(r) => match r.errors {
+                        Some(err) => sci(Some(err.series_max)),
+                        None => r.outcome.label().into(),
+                    },
+                    None => "-".into(),
+                });
+                w.push(match r {
+                    Some(r) if r.wall_median_s.is_finite() => ms(r.wall_median_s),
+                    _ => "-".into(),
+                });
+            }
+            errors.push(e);
+            walls.push(w);
+        }
+        (errors, walls)
+    }
+
     /// For each scene and error level, the fastest run whose time-series error is below it.
     pub fn fastest_table(&self) -> Table {
+        let [fastest, handwritten, symplectic] = FASTEST_TIMED;
         let mut t = Table::new(&[
             "scene",
             "series error <= (m)",
-            "fastest run",
+            fastest,
             "wall (ms)",
-            "fastest IDA handwritten analytic G4",
-            "symplectic Euler 1 ms",
+            handwritten,
+            symplectic,
         ]);
         for s in &self.scenes {
             for level in [1e-3, 1e-5, 1e-7, 1e-9] {
@@ -787,6 +865,13 @@ impl Report {
         md += &self.fastest_table().markdown();
         for s in &self.scenes {
             md += &format!("\n## Scene `{}`\n", s.name);
+            let (errors, walls) = self.sweep_tables(&s.name);
+            if !errors.rows.is_empty() {
+                md += "\n### IDA: time-series error (m) by rtol (= atol)\n\n";
+                md += &errors.markdown();
+                md += "\n### IDA: median wall time (ms) by rtol (= atol)\n\n";
+                md += &walls.markdown();
+            }
             for (family, title) in [
                 (Family::Solver, "IDA: generated vs hand-written, analytic vs difference-quotient Jacobian (against the G4 reference)"),
                 (Family::Quadrature, "IDA: quadrature order (against the G8 reference)"),
@@ -826,10 +911,9 @@ impl Report {
                 if r.family == Family::Quadrature && r.quadrature == 4 {
                     continue;
                 }
-                let label = match (r.family, r.h) {
-                    (Family::Quadrature, _) => format!("{} (vs G8)", r.variant()),
-                    (_, Some(h)) => format!("{} h {h:.0e} s", r.variant()),
-                    _ => r.variant(),
+                let label = match r.h {
+                    Some(h) => format!("{} h {h:.0e} s", r.variant()),
+                    None => r.sweep_label(),
                 };
                 let point = (r.wall_median_s, e.series_max);
                 match curves.iter_mut().find(|c| c.label == label) {
