@@ -170,6 +170,12 @@ fn bad_input_is_a_clear_error_not_a_panic() {
         (vec!["--hair".into(), "H9".into()], "unknown hair type `H9`"),
         (vec!["--strands".into(), "0".into()], "--strands"),
         (
+            vec!["--fibres".into(), "0.5".into()],
+            "0.5 fibres per strand is outside 1..=1e6",
+        ),
+        (vec!["--fibres".into(), "NaN".into()], "--fibres"),
+        (vec!["--fibres".into(), "lots".into()], "`lots` is not a number"),
+        (
             vec![
                 "--replay".into(),
                 dir.path().join("missing").display().to_string(),

@@ -58,4 +58,4 @@ pub use self::simulation::{DynamicsFactory, SimConfig, SimError, SimLoop, StepRe
 pub use self::stats::{Jitter, PeriodStats};
 pub use self::strokes::{comb_session, Block, CombSession, Phase, StrokeSpeeds};
 pub use self::triple_buffer::{triple_buffer, Publisher, Subscriber};
-pub use self::wisp::{settle, WispConfig, WispError};
+pub use self::wisp::{settle, WispConfig, WispError, MAX_FIBRES};

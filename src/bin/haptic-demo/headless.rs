@@ -108,8 +108,8 @@ pub fn run(opts: &Options) -> Result<(), String> {
     let mut ls = Lockstep::new(Box::new(device), &config, None).map_err(|e| e.to_string())?;
     let solver = ls.sim().solver().to_owned();
     println!(
-        "wisp: {} strands x {} segments, solver {solver}",
-        config.sim.wisp.strands, config.sim.wisp.segments
+        "wisp: {} strands x {} segments, each standing for {:.0} fibres (wisp scale), solver {solver}",
+        config.sim.wisp.strands, config.sim.wisp.segments, config.sim.wisp.fibres
     );
 
     let csv_path = opts.out.join("forces.csv");

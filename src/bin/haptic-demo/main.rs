@@ -11,7 +11,7 @@ mod settings;
 mod window;
 
 use clap::Parser;
-use hairhandle::interaction::{os, InteractionConfig, SimConfig, WispConfig};
+use hairhandle::interaction::{os, InteractionConfig, SimConfig, WispConfig, MAX_FIBRES};
 use hairhandle::model::HairType;
 use hairhandle::solver::SolverKind;
 use std::path::PathBuf;
@@ -47,10 +47,13 @@ struct Cli {
     /// Strands in the wisp.
     #[arg(long, default_value_t = 7, value_parser = clap::value_parser!(u32).range(1..=200))]
     strands: u32,
-    /// Segments per strand (generated solvers exist for 1, 2, 5 and 10 segments; other counts
-    /// fall back to the slower hand-written equations).
+    /// Segments per strand (the generated equations cover every count).
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=50))]
     segments: u32,
+    /// Wisp scale: real fibres each simulated strand stands for (1 to 1e6). The hand feels the
+    /// reaction of all of them.
+    #[arg(long, default_value_t = WispConfig::default().fibres, value_parser = parse_fibres)]
+    fibres: f64,
     /// Strand equations: `generated` or `handwritten`.
     #[arg(long, default_value = "generated")]
     solver: SolverKind,
@@ -59,6 +62,18 @@ struct Cli {
 fn parse_hair(s: &str) -> Result<HairType, String> {
     HairType::parse(s.trim())
         .ok_or_else(|| format!("unknown hair type `{s}` (expected H1, H2, GA1 or GC3)"))
+}
+
+fn parse_fibres(s: &str) -> Result<f64, String> {
+    let n: f64 = s
+        .trim()
+        .parse()
+        .map_err(|e| format!("`{s}` is not a number: {e}"))?;
+    if n.is_finite() && (1.0..=MAX_FIBRES).contains(&n) {
+        Ok(n)
+    } else {
+        Err(format!("{n} fibres per strand is outside 1..=1e6"))
+    }
 }
 
 fn has_display() -> bool {
@@ -73,6 +88,7 @@ fn config(cli: &Cli) -> InteractionConfig {
             wisp: WispConfig {
                 strands: cli.strands as usize,
                 segments: cli.segments as usize,
+                fibres: cli.fibres,
                 ..WispConfig::default()
             },
             hair: cli.hair.first().copied().unwrap_or(HairType::GA1),

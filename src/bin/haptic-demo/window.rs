@@ -338,6 +338,10 @@ impl Ui {
                 "  beta {:.2} N s/m, f(gamma) {:.2} N s/m",
                 p.beta, p.friction
             ),
+            format!(
+                "  wisp scale {:.0} fibres/strand (law: paper, relative velocity)",
+                self.config.sim.wisp.fibres
+            ),
             String::new(),
             format!("force |F| {:.3} N", view.felt.norm()),
             format!("  across {perp:.3} N, along {par:.3} N"),
