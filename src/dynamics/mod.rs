@@ -1,16 +1,19 @@
 //! Strand dynamics: the DAE residual, its Jacobian, the mass matrix and the energies.
 //!
-//! [`StrandDynamics`] is the one interface that both the hand-written reference
-//! ([`Handwritten`]) and the generated solvers implement; the integrator and the haptic
+//! [`StrandDynamics`] is the one interface that the hand-written reference ([`Handwritten`],
+//! dual numbers), the hand-written recursive baseline ([`Recursive`], plain `f64`) and the
+//! generated solvers implement; the integrator and the haptic
 //! loop see only this trait. The equations are those of `docs/discretisation.md`.
 
 mod handwritten;
 mod load;
 mod problem;
+mod recursive;
 
 pub use handwritten::{energy, Energy, Handwritten};
 pub use load::{Load, NoLoad};
 pub use problem::{StartError, StrandProblem};
+pub use recursive::Recursive;
 
 use crate::model::kinematics;
 use crate::model::StrandModel;

@@ -18,7 +18,7 @@ mod recursion;
 pub use hairhandle_spec::spec;
 pub use spec::FwdLayout;
 
-use crate::dynamics::{Handwritten, StrandDynamics};
+use crate::dynamics::{Handwritten, Recursive, StrandDynamics};
 use crate::model::{ModelError, StrandModel};
 use spec::{KernelKey, Lengths, SolverSpec, Terms};
 use std::fmt;
@@ -103,6 +103,8 @@ pub enum SolverKind {
     Generated,
     /// The hand-written reference ([`Handwritten`]).
     Handwritten,
+    /// The hand-written recursive baseline in plain `f64` ([`Recursive`]).
+    Recursive,
 }
 
 impl FromStr for SolverKind {
@@ -111,8 +113,9 @@ impl FromStr for SolverKind {
         match s {
             "generated" => Ok(SolverKind::Generated),
             "handwritten" => Ok(SolverKind::Handwritten),
+            "recursive" => Ok(SolverKind::Recursive),
             _ => Err(format!(
-                "unknown solver `{s}` (expected `generated` or `handwritten`)"
+                "unknown solver `{s}` (expected `generated`, `handwritten` or `recursive`)"
             )),
         }
     }
@@ -123,6 +126,7 @@ impl fmt::Display for SolverKind {
         f.write_str(match self {
             SolverKind::Generated => "generated",
             SolverKind::Handwritten => "handwritten",
+            SolverKind::Recursive => "recursive",
         })
     }
 }
@@ -228,6 +232,7 @@ pub fn solver_for_needs(
     model.validate()?;
     match kind {
         SolverKind::Handwritten => Ok(Box::new(Handwritten::new(model.clone()))),
+        SolverKind::Recursive => Ok(Box::new(Recursive::new(model.clone()))),
         SolverKind::Generated => {
             let needs = required_terms(model, contact);
             match find_compiled(model, needs) {
