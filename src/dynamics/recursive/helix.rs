@@ -155,29 +155,33 @@ pub fn d_phi(co: &Coefs<4>, w: &V3, e: &V3, dirs: &[V3]) -> V3 {
     let mu = |i: usize, j: usize| 2.0 * dirs[i].dot(&dirs[j]);
     // D^|S| phi over the directions in the bit set S.
     let dphi = |f: &[f64; 4], set: u8| -> f64 {
-        let idx: Vec<usize> = (0..3).filter(|i| set & (1 << i) != 0).collect();
-        match idx.as_slice() {
-            [] => f[0],
-            [i] => f[1] * lam[*i],
-            [i, j] => f[2] * lam[*i] * lam[*j] + f[1] * mu(*i, *j),
-            [i, j, k] => {
-                f[3] * lam[*i] * lam[*j] * lam[*k]
-                    + f[2] * (lam[*i] * mu(*j, *k) + lam[*j] * mu(*i, *k) + lam[*k] * mu(*i, *j))
+        let mut idx = [0usize; 3];
+        let mut len = 0;
+        for i in (0..3).filter(|i| set & (1 << i) != 0) {
+            idx[len] = i;
+            len += 1;
+        }
+        let [i, j, k] = idx;
+        match len {
+            0 => f[0],
+            1 => f[1] * lam[i],
+            2 => f[2] * lam[i] * lam[j] + f[1] * mu(i, j),
+            _ => {
+                f[3] * lam[i] * lam[j] * lam[k]
+                    + f[2] * (lam[i] * mu(j, k) + lam[j] * mu(i, k) + lam[k] * mu(i, j))
             }
-            _ => unreachable!("at most three directions"),
         }
     };
     let all = (1u8 << n) - 1;
     let (we, wxe) = (w.dot(e), w.cross(e));
     let mut out = e * dphi(&co.a, all) + wxe * dphi(&co.b, all) + w * (we * dphi(&co.c, all));
-    for i in 0..n {
+    for (i, d) in dirs.iter().enumerate() {
         let rest = all & !(1 << i);
-        let d = &dirs[i];
         out += d.cross(e) * dphi(&co.b, rest);
         out += (w * d.dot(e) + d * we) * dphi(&co.c, rest);
-        for j in i + 1..n {
+        for (j, d2) in dirs.iter().enumerate().skip(i + 1) {
             let rest = rest & !(1 << j);
-            out += (dirs[j] * d.dot(e) + d * dirs[j].dot(e)) * dphi(&co.c, rest);
+            out += (d2 * d.dot(e) + d * d2.dot(e)) * dphi(&co.c, rest);
         }
     }
     out
@@ -768,8 +772,7 @@ mod tests {
     ];
 
     // Reference: FAMILY_REFERENCE, relative to the largest member of each derivative order
-    // (single members cross zero). Measured worst: see the eprintln (values and first
-    // worst 3.7e-15 (values), 2.2e-16, 2.3e-15, 8.2e-16 (derivatives of order 1, 2, 3); the
+    // (single members cross zero). Measured worst 3.7e-15 (values), 2.2e-16, 2.3e-15, 8.2e-16 (derivatives of order 1, 2, 3); the
     // tolerance 4e-14 is 10 times the worst.
     #[test]
     fn family_matches_50_digit_references() {
@@ -831,8 +834,8 @@ mod tests {
             close(at.g1, generator(k[0], k[1], u, bb, cc, 1).values(), "g1");
             let e = rotation(co3.a[0], co3.b[0], k);
             let ev = map.e.values();
-            for r in 0..3 {
-                close(e.row(r).transpose(), ev[r], "E");
+            for (r, row) in ev.iter().enumerate() {
+                close(e.row(r).transpose(), *row, "E");
             }
             for j in 0..2 {
                 let dk = seeded(k, j);
