@@ -1,15 +1,19 @@
 //! Generated vs hand-written strand dynamics per segment count: residual, Jacobian, `J(s)` at
 //! the contact point, and a full IDA step (the mean over `STEPS` consecutive steps, so that
-//! Jacobian evaluations and LU factorisations enter at IDA's own cadence).
+//! Jacobian evaluations and LU factorisations enter at IDA's own cadence). Three solvers: the
+//! generated recursion, the dual-number oracle (`handwritten`) and the plain-f64 recursive
+//! baseline (`recursive`).
 //!
-//! `cargo bench --bench generated_vs_handwritten` (add `-- residual/10` to filter). The model
+//! `cargo bench --bench generated_vs_handwritten` (add `-- residual/10` to filter;
+//! `HAIRHANDLE_BENCH_SLOW=1` adds the oracle's Jacobian above N = 10 and its IDA steps above
+//! N = 20). The model
 //! is a full-feature GA1 strand (gravity, drag, rest curvature, rotational inertia, internal
 //! damping) with a contact force, in a moderately curved random state; the generated solver
 //! is the recursion over `kernels-g4-drag+rotinertia+contact`, the reduced rows use
 //! `kernels-g4-plain` (gravity and damping only) on a model without the other terms.
 
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion};
-use hairhandle::dynamics::{Handwritten, PointForce, StrandDynamics, StrandProblem};
+use hairhandle::dynamics::{Handwritten, PointForce, Recursive, StrandDynamics, StrandProblem};
 use hairhandle::ida::{Ida, IdaOptions, Tolerance};
 use hairhandle::model::{HairType, StrandModel};
 use hairhandle::solver::{solver_for_needs, SolverKind};
@@ -39,20 +43,29 @@ fn state(n: usize) -> (Vec<f64>, Vec<f64>) {
     (y, yp)
 }
 
-fn solvers(n: usize, full: bool) -> Option<(Box<dyn StrandDynamics>, Box<dyn StrandDynamics>)> {
+/// The three solvers of the comparison, by name.
+const SOLVERS: [&str; 3] = ["generated", "handwritten", "recursive"];
+
+/// The solvers of `SOLVERS` for the strand of `model(n, full)`, in that order, with the
+/// contact force set when `full`.
+fn solvers(n: usize, full: bool) -> Option<[Box<dyn StrandDynamics>; 3]> {
     let m = model(n, full);
-    let mut gen = solver_for_needs(&m, SolverKind::Generated, full).ok()?;
-    let mut hw: Box<dyn StrandDynamics> = Box::new(Handwritten::new(m.clone()));
+    let mut all: [Box<dyn StrandDynamics>; 3] = [
+        solver_for_needs(&m, SolverKind::Generated, full).ok()?,
+        Box::new(Handwritten::new(m.clone())),
+        Box::new(Recursive::new(m.clone())),
+    ];
     if full {
         let c = Some(PointForce {
             s: 0.6 * m.length(),
             force: Vector3::new(1e-4, -2e-4, 5e-5),
         });
-        gen.set_contact(c)
-            .expect("full solver has the contact term");
-        hw.set_contact(c).expect("hand-written takes any contact");
+        for s in &mut all {
+            s.set_contact(c)
+                .expect("every solver here has the contact term");
+        }
     }
-    Some((gen, hw))
+    Some(all)
 }
 
 fn bench(c: &mut Criterion) {
@@ -61,45 +74,42 @@ fn bench(c: &mut Criterion) {
         .map(|&n| (format!("{n}"), n, true))
         .chain(std::iter::once(("10-reduced".to_string(), 10, false)))
         .collect();
+    let slow = std::env::var_os("HAIRHANDLE_BENCH_SLOW").is_some();
     for (label, n, full) in &cases {
-        let Some((mut gen, mut hw)) = solvers(*n, *full) else {
+        let Some(mut all) = solvers(*n, *full) else {
             eprintln!("no generated solver for N = {n}; skipped");
             continue;
         };
         let (y, yp) = state(*n);
         let mut res = vec![0.0; 4 * n];
         let mut group = c.benchmark_group("residual");
-        group.bench_function(BenchmarkId::new("generated", label), |b| {
-            b.iter(|| gen.residual(black_box(&y), black_box(&yp), &mut res))
-        });
-        group.bench_function(BenchmarkId::new("handwritten", label), |b| {
-            b.iter(|| hw.residual(black_box(&y), black_box(&yp), &mut res))
-        });
+        for (name, s) in SOLVERS.iter().zip(all.iter_mut()) {
+            group.bench_function(BenchmarkId::new(*name, label), |b| {
+                b.iter(|| s.residual(black_box(&y), black_box(&yp), &mut res))
+            });
+        }
         group.finish();
         let mut jac = DMatrix::zeros(4 * n, 4 * n);
         let mut group = c.benchmark_group("jacobian");
-        group.bench_function(BenchmarkId::new("generated", label), |b| {
-            b.iter(|| gen.jacobian(black_box(120.0), black_box(&y), black_box(&yp), &mut jac))
-        });
-        if *n <= 10 || std::env::var_os("HAIRHANDLE_BENCH_SLOW").is_some() {
-            group.bench_function(BenchmarkId::new("handwritten", label), |b| {
-                b.iter(|| hw.jacobian(black_box(120.0), black_box(&y), black_box(&yp), &mut jac))
+        for (name, s) in SOLVERS.iter().zip(all.iter_mut()) {
+            if *name == "handwritten" && *n > 10 && !slow {
+                continue;
+            }
+            group.bench_function(BenchmarkId::new(*name, label), |b| {
+                b.iter(|| s.jacobian(black_box(120.0), black_box(&y), black_box(&yp), &mut jac))
             });
         }
         group.finish();
         let mut group = c.benchmark_group("contact_point_jacobian");
-        let s = 0.6 * gen.model().length();
+        let s = 0.6 * all[0].model().length();
         let mut pj = DMatrix::zeros(3, 2 * n);
-        group.bench_function(BenchmarkId::new("generated", label), |b| {
-            b.iter(|| gen.point_jacobian(black_box(&y[..2 * n]), black_box(s), &mut pj))
-        });
-        group.bench_function(BenchmarkId::new("handwritten", label), |b| {
-            b.iter(|| hw.point_jacobian(black_box(&y[..2 * n]), black_box(s), &mut pj))
-        });
-        group.finish();
-        if *n <= 20 || std::env::var_os("HAIRHANDLE_BENCH_SLOW").is_some() {
-            ida_steps(c, label, *n, *full);
+        for (name, solver) in SOLVERS.iter().zip(all.iter_mut()) {
+            group.bench_function(BenchmarkId::new(*name, label), |b| {
+                b.iter(|| solver.point_jacobian(black_box(&y[..2 * n]), black_box(s), &mut pj))
+            });
         }
+        group.finish();
+        ida_steps(c, label, *n, *full, slow);
     }
 }
 
@@ -136,14 +146,18 @@ fn warm_ida(dynamics: Box<dyn StrandDynamics>, n: usize) -> Ida<StrandProblem> {
 /// `STEPS` consecutive IDA steps from the same warmed state (BDF predictor, Newton iterations
 /// with residuals, Jacobian and LU when IDA asks for them); the criterion time is per batch,
 /// and the counters printed say how many residuals and Jacobians a batch holds.
-fn ida_steps(c: &mut Criterion, label: &str, n: usize, full: bool) {
+fn ida_steps(c: &mut Criterion, label: &str, n: usize, full: bool, slow: bool) {
     let mut group = c.benchmark_group(format!("ida_{STEPS}_steps"));
-    for which in ["generated", "handwritten"] {
+    for (index, which) in SOLVERS.iter().enumerate() {
+        if *which == "handwritten" && n > 20 && !slow {
+            continue;
+        }
         let make = || {
-            let (gen, hw) = solvers(n, full).expect("solver");
-            warm_ida(if which == "generated" { gen } else { hw }, n)
+            let all = solvers(n, full).expect("solver");
+            let dynamics = all.into_iter().nth(index).expect("one of SOLVERS");
+            warm_ida(dynamics, n)
         };
-        // The same work for both: counters of one batch, for the README.
+        // The same work for all: counters of one batch, for the README.
         let mut probe = make();
         let before = probe.stats().expect("stats");
         for _ in 0..STEPS {
@@ -156,7 +170,7 @@ fn ida_steps(c: &mut Criterion, label: &str, n: usize, full: bool) {
             after.jacobian_evals - before.jacobian_evals,
             after.last_step
         );
-        group.bench_function(BenchmarkId::new(which, label), |b| {
+        group.bench_function(BenchmarkId::new(*which, label), |b| {
             b.iter_batched(
                 make,
                 |mut ida| {
