@@ -229,8 +229,9 @@ impl Recursive {
         }
     }
 
-    /// Forward pass: start states, node loads, own loads and end motions of every segment.
-    fn forward(&mut self, q: &[f64], v: &[f64], vp: &[f64], contact: Option<Contact>) {
+    /// Forward pass: start states, own loads and end motions of every segment, and the node
+    /// kinematics and loads if `keep` (the tangents need them, the residual does not).
+    fn forward(&mut self, q: &[f64], v: &[f64], vp: &[f64], contact: Option<Contact>, keep: bool) {
         let mut st = State {
             acc: self.acc0,
             fc: contact.map_or(V3::zeros(), |c| self.root_t * c.force),
@@ -249,7 +250,9 @@ impl Recursive {
                 let f = -(acc * nd.mass + vel * nd.drag);
                 let m = -alpha * nd.inertia;
                 own.add(&at, &f, &m);
-                self.points[i] = Point { at, f, m };
+                if keep {
+                    self.points[i] = Point { at, f, m };
+                }
             }
             if let Some(c) = contact.filter(|c| c.seg == seg) {
                 self.cpoint = shape(&coefs::<2>(x, c.u), k);
@@ -529,7 +532,7 @@ impl StrandDynamics for Recursive {
         for i in 0..d {
             res[i] = qp[i] - v[i];
         }
-        self.forward(q, v, vp, self.contact);
+        self.forward(q, v, vp, self.contact, false);
         self.backward(q, v, res);
     }
 
@@ -537,7 +540,7 @@ impl StrandDynamics for Recursive {
         let d = self.model.dofs();
         let (q, v) = y.split_at(d);
         let vp = &yp[d..];
-        self.forward(q, v, vp, self.contact);
+        self.forward(q, v, vp, self.contact, true);
         let mut res = std::mem::take(&mut self.res);
         self.backward(q, v, &mut res);
         self.res = res;
@@ -576,7 +579,7 @@ impl StrandDynamics for Recursive {
         let mut zeros = std::mem::take(&mut self.y);
         zeros.fill(0.0);
         let z = &zeros[..d];
-        self.forward(q, z, z, None);
+        self.forward(q, z, z, None, true);
         let contact = self.contact.take();
         let mut res = std::mem::take(&mut self.res);
         self.backward(q, z, &mut res);

@@ -47,7 +47,7 @@ pub struct Coefs<const K: usize> {
 }
 
 /// The coefficients at local arclength `u` for `x = |w|^2` (rad^2/m^2), `K <= 4`.
-#[inline]
+#[inline(always)]
 pub fn coefs<const K: usize>(x: f64, u: f64) -> Coefs<K> {
     let f = family::<K>(x * (u * u));
     let (mut a, mut b, mut c) = ([0.0; K], [0.0; K], [0.0; K]);
@@ -96,8 +96,7 @@ pub fn family<const K: usize>(z: f64) -> [[f64; 3]; K] {
     // f_1 .. f_top, top = 3 + 2 (K - 1): enough members for K - 1 derivatives of f_3.
     let top = 1 + 2 * K;
     let mut f = [0.0; 10];
-    f[top] = series(z, top);
-    f[top - 1] = series(z, top - 1);
+    (f[top - 1], f[top]) = series_pair(z, top - 1, terms_for(z));
     for m in (1..top - 1).rev() {
         f[m] = INV_FACT[m] - z * f[m + 2];
     }
@@ -126,23 +125,52 @@ fn closed_forms(z: f64) -> [f64; 4] {
     [1.0 - 2.0 * h * h, s / t, 2.0 * h * h / z, (t - s) / (z * t)]
 }
 
-/// `f_m(z)` by its series until the terms no longer change the sum (`z < 12`: alternating,
-/// decreasing terms after the first few, at most about 12 of them).
-#[inline]
-fn series(z: f64, m: usize) -> f64 {
-    let mut term = INV_FACT[m];
-    let mut sum = term;
-    let mut k = m as f64;
-    for _ in 0..40 {
-        term *= -z / ((k + 1.0) * (k + 2.0));
-        k += 2.0;
-        let next = sum + term;
-        if next == sum {
-            break;
+/// Most series terms ever summed (for `z < DIVIDE_FROM`).
+const MAX_TERMS: usize = 15;
+
+/// `SERIES[m][k] = (-1)^k / (2k + m)!`, the coefficients of `f_m`.
+const SERIES: [[f64; MAX_TERMS]; 10] = {
+    let mut t = [[0.0; MAX_TERMS]; 10];
+    let mut m = 0;
+    while m < 10 {
+        let mut c = INV_FACT[m];
+        let mut k = 0;
+        while k < MAX_TERMS {
+            t[m][k] = c;
+            let next = (2 * k + m) as f64;
+            c = -c / ((next + 1.0) * (next + 2.0));
+            k += 1;
         }
-        sum = next;
+        m += 1;
     }
-    sum
+    t
+};
+
+/// Terms of the series of `f_m`, `m >= 2`, for a first omitted term below `1e-17 f_m(z)`
+/// (counted with mpmath for the upper end of each range).
+#[inline]
+fn terms_for(z: f64) -> usize {
+    match z {
+        z if z < 1e-8 => 2,
+        z if z < 1e-4 => 4,
+        z if z < 1e-2 => 5,
+        z if z < 0.3 => 8,
+        z if z < SERIES_BELOW => 10,
+        _ => MAX_TERMS,
+    }
+}
+
+/// `(f_m(z), f_(m+1)(z))` by the first `terms` terms of their series (Horner's rule, the two
+/// chains interleaved).
+#[inline]
+fn series_pair(z: f64, m: usize, terms: usize) -> (f64, f64) {
+    let (c, d) = (&SERIES[m], &SERIES[m + 1]);
+    let (mut p, mut q) = (c[terms - 1], d[terms - 1]);
+    for k in (0..terms - 1).rev() {
+        p = p * z + c[k];
+        q = q * z + d[k];
+    }
+    (p, q)
 }
 
 /// `D^n (Phi(w) e)[d_1, .., d_n]`, `n = dirs.len() <= 3`, exact: with `x = w.w`, the scalar
@@ -246,7 +274,7 @@ pub fn shape<const K: usize>(co: &Coefs<K>, k: [f64; 2]) -> Local {
 
 /// [`Local`] from the coefficients at `u` (`rot`: also `orel_d`). Specialised forms of
 /// [`d_phi`] for `w, e_j, v, vp` in the plane of `e0, e1`; the unit tests check them against it.
-#[inline]
+#[inline(always)]
 pub fn local(co: &Coefs<3>, k: [f64; 2], v: [f64; 2], vp: [f64; 2], rot: bool) -> Local {
     let ([_, a1, a2], [_, b1, b2], [c, c1, c2]) = (co.a, co.b, co.c);
     let (k0, k1) = (k[0], k[1]);
