@@ -174,7 +174,10 @@ fn bad_input_is_a_clear_error_not_a_panic() {
             "0.5 fibres per strand is outside 1..=1e6",
         ),
         (vec!["--fibres".into(), "NaN".into()], "--fibres"),
-        (vec!["--fibres".into(), "lots".into()], "`lots` is not a number"),
+        (
+            vec!["--fibres".into(), "lots".into()],
+            "`lots` is not a number",
+        ),
         (
             vec![
                 "--replay".into(),

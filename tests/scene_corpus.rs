@@ -76,6 +76,12 @@ const REFUSED: &[(&str, &str, Option<usize>)] = &[
     ("rest_twist_negative", "strand[0].rest_twist", Some(11)),
     ("rest_twist_nan", "strand[0].rest_twist", Some(11)),
     ("rest_unknown_shape", "rest", Some(10)),
+    (
+        "rest_twist_unused_straight",
+        "strand[0].rest_twist",
+        Some(11),
+    ),
+    ("rest_twist_unused_wavy", "strand[0].rest_twist", Some(12)),
     ("rho_a_zero", "strand[0].rho_a", Some(10)),
     ("rho_a_huge", "strand[0].rho_a", Some(10)),
     ("ei_tiny", "strand[0].ei", Some(10)),

@@ -726,6 +726,27 @@ impl Checker<'_> {
             .as_ref()
             .map(|v| curvature(v, "rest_bend"))
             .transpose()?;
+        // A value the rest shape does not read would be ignored without a word.
+        let unread = match s.rest {
+            RestShape::Straight => [("rest_twist", &s.rest_twist), ("rest_bend", &s.rest_bend)]
+                .into_iter()
+                .find(|(_, v)| v.is_some()),
+            RestShape::Wavy => Some(("rest_twist", &s.rest_twist)).filter(|(_, v)| v.is_some()),
+            RestShape::Curly => None,
+        };
+        if let Some((name, Some(span))) = unread {
+            let uses = match s.rest {
+                RestShape::Straight => "\"straight\" has no rest curvature",
+                _ => "\"wavy\" reads only rest_bend",
+            };
+            return Err(self.err(
+                span,
+                field(name),
+                format!(
+                    "is not used: rest = {uses} (rest = \"curly\" reads rest_twist and rest_bend)"
+                ),
+            ));
+        }
         model.rest = rest_curvature(s.rest, n, twist, bend);
         let direction = s
             .direction
