@@ -1,11 +1,12 @@
-//! Static equilibrium `f(q, 0) = 0` by Newton's method with load stepping.
+//! Static equilibrium `f(q, 0) = 0` by Newton's method with load stepping, and under an
+//! external [`Load`] (e.g. a tooth held against the strand).
 //!
 //! Used for the beam-theory validation and to settle a strand before a simulation. The
 //! tangent stiffness is the `dF/dq` block of the solver's own Jacobian (with `cj = 0`).
 //! Load stepping scales gravity, so it runs on the hand-written solver, which reads every
 //! parameter at evaluation time.
 
-use crate::dynamics::{Handwritten, StrandDynamics};
+use crate::dynamics::{ContactUnsupported, Handwritten, Load, StrandDynamics};
 use crate::model::StrandModel;
 use nalgebra::{DMatrix, DVector};
 
@@ -25,6 +26,9 @@ pub enum StaticsError {
     /// The tangent stiffness is singular.
     #[error("singular tangent stiffness at load factor {0}")]
     Singular(f64),
+    /// The load needs a contact term the equations were generated without.
+    #[error(transparent)]
+    Contact(#[from] ContactUnsupported),
 }
 
 /// Solves `f(q, 0) = 0` from `q0`, scaling gravity from `1/steps` to 1 in `steps` steps.
@@ -88,4 +92,91 @@ fn newton(
         }
     }
     Ok(())
+}
+
+/// Newton iterations of [`equilibrium_under_load`].
+const LOAD_ITERATIONS: usize = 100;
+/// Step halvings of its line search.
+const HALVINGS: usize = 40;
+
+/// Solves the dynamic rows of the residual at rest, `F[2N..](q, v = 0, v' = 0) = 0`, for `q`,
+/// with `load` applied at time `t` (s): the strand's own forces (elasticity, gravity) against
+/// the load's. Newton's method on the residual's `dF/dq` block plus the load's
+/// [`Load::add_jacobian`], from `q0`, with a backtracking line search on the residual's
+/// max-norm (a penalty contact's stiffness switches on and off across its onset, where a full
+/// step can overshoot). Converges when that max-norm is below `tol` (N m); the accuracy of `q`
+/// is then `tol` over the tangent stiffness.
+pub fn equilibrium_under_load<L: Load>(
+    dynamics: &mut dyn StrandDynamics,
+    load: &mut L,
+    t: f64,
+    q0: &[f64],
+    tol: f64,
+) -> Result<Vec<f64>, StaticsError> {
+    let dofs = q0.len();
+    let mut y: Vec<f64> = q0
+        .iter()
+        .copied()
+        .chain(std::iter::repeat_n(0.0, dofs))
+        .collect();
+    let zero = vec![0.0; 2 * dofs];
+    let mut res = vec![0.0; 2 * dofs];
+    let mut jac = DMatrix::zeros(2 * dofs, 2 * dofs);
+    let mut norm = rest_residual(dynamics, load, t, &y, &zero, &mut res)?;
+    let mut iterations = 0;
+    while iterations < LOAD_ITERATIONS {
+        iterations += 1;
+        if norm < tol {
+            return Ok(y[..dofs].to_vec());
+        }
+        load.apply(t, &y, dynamics)?;
+        dynamics.jacobian(0.0, &y, &zero, &mut jac);
+        load.add_jacobian(&y, dynamics, &mut jac);
+        let k = jac.view((dofs, 0), (dofs, dofs)).into_owned();
+        let rhs = -DVector::from_column_slice(&res[dofs..]);
+        let dq = k.lu().solve(&rhs).ok_or(StaticsError::Singular(1.0))?;
+        let start = y[..dofs].to_vec();
+        let mut alpha = 1.0;
+        let mut improved = false;
+        for _ in 0..HALVINGS {
+            for (yi, (q, d)) in y.iter_mut().zip(start.iter().zip(dq.iter())) {
+                *yi = q + alpha * d;
+            }
+            let trial = rest_residual(dynamics, load, t, &y, &zero, &mut res)?;
+            if trial < norm {
+                (norm, improved) = (trial, true);
+                break;
+            }
+            alpha *= 0.5;
+        }
+        if !improved {
+            // Stagnation at rounding level above `tol`: report the best point's residual.
+            break;
+        }
+    }
+    if norm < tol {
+        return Ok(y[..dofs].to_vec());
+    }
+    Err(StaticsError::NoConvergence {
+        load: 1.0,
+        residual: norm,
+        iterations,
+    })
+}
+
+/// The residual at `y = (q, 0)`, `y' = 0` with `load` at `t`, into `res`; returns the
+/// max-norm of its dynamic rows (the kinematic rows `q' - v` vanish).
+fn rest_residual<L: Load>(
+    dynamics: &mut dyn StrandDynamics,
+    load: &mut L,
+    t: f64,
+    y: &[f64],
+    zero: &[f64],
+    res: &mut [f64],
+) -> Result<f64, StaticsError> {
+    load.apply(t, y, dynamics)?;
+    dynamics.residual(y, zero, res);
+    load.add_residual(t, y, dynamics, res);
+    let dofs = y.len() / 2;
+    Ok(res[dofs..].iter().fold(0.0f64, |m, x| m.max(x.abs())))
 }
