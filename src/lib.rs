@@ -5,6 +5,7 @@ pub mod font;
 pub mod haptics;
 pub mod ida;
 pub mod interaction;
+pub mod loads;
 pub mod model;
 pub mod output;
 #[cfg(feature = "report")]
