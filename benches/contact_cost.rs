@@ -132,14 +132,27 @@ fn pass(n: usize) {
     let mut ida = Ida::new(problem, 0.0, &y, &yp, &options).unwrap();
     ida.set_stop_time(t1).unwrap();
     let start = Instant::now();
-    ida.solve_to(t1).unwrap();
+    let mut deepest = 0.0f64;
+    loop {
+        let state = ida.step(t1).unwrap();
+        let (t, y) = (state.t, state.y.to_vec());
+        let problem = ida.problem_mut();
+        for c in problem.load.evaluate(t, &y, &mut *problem.dynamics) {
+            deepest = deepest.max(-c.gap);
+        }
+        if t >= t1 {
+            break;
+        }
+    }
     let s = ida.stats().unwrap();
     println!(
-        "pass N = {n}: {} steps, {} error test failures, {} Jacobians, {:.1} s wall",
+        "pass N = {n}: {} steps, {} error test failures, {} Jacobians, {:.1} s wall; deepest \
+         penetration {:.2e} of the radius",
         s.steps,
         s.error_test_fails,
         s.jacobian_evals,
-        start.elapsed().as_secs_f64()
+        start.elapsed().as_secs_f64(),
+        deepest / params.strand_radius
     );
 }
 
