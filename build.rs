@@ -70,7 +70,7 @@ fn registry(files: &[(String, PathBuf)]) -> String {
     s += "\n/// Every kernel set compiled into the crate, with the recursion over it.\nstatic COMPILED: &[Compiled] = &[\n";
     for (m, _) in files {
         s += &format!(
-            "    Compiled {{ set: &<{m}::Set as Kernels>::SET, make: recursion::make::<{m}::Set> }},\n"
+            "    Compiled {{ model: <{m}::Set as Kernels>::MODEL, set: &<{m}::Set as Kernels>::SET, make: recursion::make::<{m}::Set> }},\n"
         );
     }
     s += "];\n";

@@ -25,7 +25,7 @@ fn seconds() -> f64 {
 }
 
 mod common;
-use common::{drive, long_session};
+use common::{drive, long_session, print_session};
 
 fn realtime(seconds: f64) {
     let mut config = InteractionConfig {
@@ -38,53 +38,10 @@ fn realtime(seconds: f64) {
     let mut it = Interaction::start(Box::new(device), &config, None).expect("session starts");
     let in_contact = drive(&mut it, &session);
     let r = it.stop().expect("threads join");
-    let h = &r.haptic;
-    let j = h.period.jitter();
-    println!(
-        "== real-time session: {seconds:.0} s, default wisp (7 x 10), scripted comb strokes =="
-    );
-    println!(
-        "haptic thread: {} (real-time priority: {})",
-        h.error.as_deref().unwrap_or("ran to the end"),
-        match &h.priority {
-            Some(Ok(())) => "yes".to_owned(),
-            Some(Err(e)) => format!("no, {e}"),
-            None => "not requested".to_owned(),
-        }
-    );
-    println!(
-        "haptic: {} ticks, {:.1} Hz; period error median {:.0} us, p99 {:.0} us, max {:.0} us; {} periods > 2 ms, {} deadlines skipped",
-        h.period.count() + 1,
-        h.period.rate(),
-        j.median_us,
-        j.p99_us,
-        j.max_us,
-        h.period.overruns(),
-        h.skipped
-    );
-    println!(
-        "        tick compute mean {:.1} us, max {:.0} us",
-        h.tick_mean * 1e6,
-        h.tick_max * 1e6
-    );
-    println!(
-        "        in contact about {:.0} % of the time; guard: {} watchdog trips, {} faults",
-        100.0 * in_contact,
-        h.guard.watchdog_trips,
-        h.guard.faults
-    );
-    let c = r.sim.counters;
-    println!(
-        "simulation: {} frames ({:.0} frames/s), real-time factor {:.3} (simulated {:.2} s in {:.2} s), capacity {:.2}x real time (busy {:.0} %), {} IDA steps, {} solver failures",
-        c.frames,
-        c.frames as f64 / r.wall,
-        c.real_time_factor(r.wall),
-        c.sim_time,
-        r.wall,
-        c.capacity(),
-        100.0 * c.compute_time / r.wall,
-        c.ida_steps,
-        r.sim.failures
+    print_session(
+        &format!("{seconds:.0} s, default wisp (7 x 10), scripted comb strokes"),
+        &r,
+        in_contact,
     );
 }
 

@@ -1,6 +1,8 @@
 //! The 1 kHz tick with the local model (the law in series with the strand's mobility), the
 //! virtual coupling, the passivity controller and the guard, against a wisp of 20 strands x 10
-//! segments:
+//! segments, for each force law: the paper's (one tracked contact) and the contact law
+//! (multipoint: every tooth against every strand it touches, each contact's stiffness in series
+//! with its strand's mobility):
 //!
 //! 1. criterion: one tick in contact (device hovering at a contact, the frame republished
 //!    every second tick, as a 500 Hz simulation would), compute time only;
@@ -8,15 +10,16 @@
 //!    with the 20-strand wisp simulated beside it: the haptic rate, its period error, and the
 //!    p50 / p99 of the tick's compute time.
 //!
-//! `cargo bench --bench haptic_tick` (`HAIRHANDLE_TICK_SECONDS`, default 20, sets the
-//! session's length). The numbers go to `docs/haptics-benchmark.md` by hand.
+//! `cargo bench --bench haptic_tick` (`HAIRHANDLE_TICK_SECONDS`, default 20, sets each
+//! session's length; `HAIRHANDLE_TICK_LAWS`, default `paper,contact`, the laws). The numbers go
+//! to `docs/haptics-benchmark.md` by hand.
 
 use criterion::Criterion;
 use hairhandle::haptics::{
     Clock, DeviceError, DeviceInfo, DeviceSample, HapticDevice, VirtualDevice,
 };
 use hairhandle::interaction::{
-    comb_session, triple_buffer, ContactCommand, ControlState, HapticLoop, Interaction,
+    comb_session, triple_buffer, ContactCommand, ControlState, ForceLaw, HapticLoop, Interaction,
     InteractionConfig, SimLoop, StrandFrame, StrokeSpeeds, WispConfig,
 };
 use hairhandle::model::HairType;
@@ -24,12 +27,13 @@ use nalgebra::Vector3;
 use std::hint::black_box;
 
 mod common;
-use common::{drive, long_session};
+use common::{drive, long_session, print_session};
 
 const STRANDS: usize = 20;
 
-fn config() -> InteractionConfig {
+fn config(law: ForceLaw) -> InteractionConfig {
     let mut config = InteractionConfig::default();
+    config.sim.law = law;
     config.sim.wisp = WispConfig {
         strands: STRANDS,
         ..WispConfig::default()
@@ -80,8 +84,8 @@ impl HapticDevice for Hover {
     }
 }
 
-fn tick_in_contact(c: &mut Criterion) {
-    let config = config();
+fn tick_in_contact(c: &mut Criterion, law: ForceLaw) {
+    let config = config(law);
     let hair = config.sim.hair;
     let session = comb_session(&config.haptic.mapping, &[hair], StrokeSpeeds::default())
         .expect("one hair type");
@@ -127,7 +131,7 @@ fn tick_in_contact(c: &mut Criterion) {
     assert!(in_contact, "the comb does not hold a strand at {hold} s");
     let mut frame = sim_rx.latest().clone();
     c.bench_function(
-        &format!("haptic tick in contact, local model + coupling + passivity + guard ({STRANDS} strands)"),
+        &format!("haptic tick in contact, law {law}, local model + coupling + passivity + guard ({STRANDS} strands)"),
         |b| {
             b.iter(|| {
                 let t = k as f64 * 1e-3;
@@ -153,13 +157,16 @@ fn tick_in_contact(c: &mut Criterion) {
         let r = haptic.tick(t, &controls).expect("tick");
         held += usize::from(r.reaction.is_some() && r.sent != Vector3::zeros());
     }
-    println!("after the benchmark: {held} of 1000 ticks held a strand with a force on");
+    let contacts = frame.reaction.map_or(0, |r| r.contacts);
+    println!(
+        "after the benchmark: {held} of 1000 ticks held a strand with a force on; the frame rendered has {contacts} contact(s)"
+    );
 }
 
-fn session(seconds: f64) {
+fn session(seconds: f64, law: ForceLaw) {
     let mut config = InteractionConfig {
         duration: Some(seconds),
-        ..config()
+        ..config(law)
     };
     config.sim.hair = HairType::ALL[0];
     let session = long_session(&config, seconds + 1.0);
@@ -167,50 +174,27 @@ fn session(seconds: f64) {
     let mut it = Interaction::start(Box::new(device), &config, None).expect("session starts");
     let in_contact = drive(&mut it, &session);
     let r = it.stop().expect("threads join");
-    let h = &r.haptic;
-    let j = h.period.jitter();
-    let c = h.tick_compute.jitter();
-    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
-    println!(
-        "\n== real-time session: {seconds:.0} s, {STRANDS} strands x 10 segments, scripted comb strokes (load average {}) ==",
-        load.split_whitespace().take(3).collect::<Vec<_>>().join(" ")
+    print_session(
+        &format!(
+            "{seconds:.0} s, law {law}, {STRANDS} strands x 10 segments, scripted comb strokes"
+        ),
+        &r,
+        in_contact,
     );
-    println!(
-        "haptic thread: {}; real-time priority: {}",
-        h.error.as_deref().unwrap_or("ran to the end"),
-        match &h.priority {
-            Some(Ok(())) => "yes".to_owned(),
-            Some(Err(e)) => format!("no, {e}"),
-            None => "not requested".to_owned(),
-        }
-    );
-    println!(
-        "haptic: {} ticks, {:.1} Hz; period error median {:.0} us, p99 {:.0} us, max {:.0} us; {} periods > 2 ms",
-        h.period.count() + 1,
-        h.period.rate(),
-        j.median_us,
-        j.p99_us,
-        j.max_us,
-        h.period.overruns()
-    );
-    println!(
-        "tick compute: p50 {:.0} us, p99 {:.0} us (1 us bins, upper edges), mean {:.1} us, max {:.0} us; in contact {:.0} % of the ticks",
-        c.median_us,
-        c.p99_us,
-        h.tick_mean * 1e6,
-        c.max_us,
-        100.0 * in_contact
-    );
-    let s = r.sim.counters;
-    println!(
-        "simulation: real-time factor {:.3}, {:.0} frames/s, capacity {:.2}x real time; guard: {} watchdog trips, {} faults; {} solver failures",
-        s.real_time_factor(r.wall),
-        s.frames as f64 / r.wall,
-        s.capacity(),
-        h.guard.watchdog_trips,
-        h.guard.faults,
-        r.sim.failures
-    );
+}
+
+/// The laws to measure (`HAIRHANDLE_TICK_LAWS`, comma-separated names; both by default).
+fn laws() -> Vec<ForceLaw> {
+    let names = std::env::var("HAIRHANDLE_TICK_LAWS").unwrap_or_else(|_| "paper,contact".into());
+    names
+        .split(',')
+        .map(|n| {
+            n.trim().parse().unwrap_or_else(|e| {
+                eprintln!("HAIRHANDLE_TICK_LAWS={names}: {e}");
+                std::process::exit(2)
+            })
+        })
+        .collect()
 }
 
 fn main() {
@@ -218,12 +202,17 @@ fn main() {
         .sample_size(30)
         .measurement_time(std::time::Duration::from_secs(3))
         .configure_from_args();
-    tick_in_contact(&mut c);
+    let laws = laws();
+    for &law in &laws {
+        tick_in_contact(&mut c, law);
+    }
     c.final_summary();
     let seconds = std::env::var("HAIRHANDLE_TICK_SECONDS")
         .ok()
         .and_then(|s| s.parse::<f64>().ok())
         .filter(|s| s.is_finite() && *s > 0.0)
         .unwrap_or(20.0);
-    session(seconds);
+    for &law in &laws {
+        session(seconds, law);
+    }
 }

@@ -89,17 +89,7 @@ fn drive(
         let t = k as f64 * FRAME;
         let x = path(t);
         let v = (x - path(t - FRAME)) / FRAME;
-        let cmd = ContactCommand {
-            seq: k,
-            time: t,
-            tool: ToolState {
-                position: Point3::from(x),
-                velocity: v,
-            },
-            contact: None,
-            controls: ControlState::new(hair),
-        };
-        sim.step_with(&cmd, &mut || t);
+        sim.step_with(&command_at(hair, k, t, x, v), &mut || t);
         each(sim);
     }
 }
@@ -484,5 +474,87 @@ fn a_solver_failure_mid_stroke_drops_the_felt_force_to_zero() {
     assert!(
         (FAIL_AT..FAIL_AT + 0.01).contains(&failed_at),
         "{failed_at}"
+    );
+}
+
+/// One command of the tool at `x` (m) at time `t` (s), tick `seq`.
+fn command_at(
+    hair: HairType,
+    seq: u64,
+    t: f64,
+    x: Vector3<f64>,
+    v: Vector3<f64>,
+) -> ContactCommand {
+    ContactCommand {
+        seq,
+        time: t,
+        tool: ToolState {
+            position: Point3::from(x),
+            velocity: v,
+        },
+        contact: None,
+        controls: ControlState::new(hair),
+    }
+}
+
+#[test]
+fn a_loop_that_falls_behind_drops_time_instead_of_lengthening_its_frames() {
+    // The tooth 10 um off the strand at L/2 for 20 ms, then (the loop stalled for 1 s) the next
+    // command has it 0.3 mm further in. The loop integrates only max_frame (20 ms) of that
+    // second, the tooth pressing in over it, and drops the rest: the strands then match a
+    // second run that received the same motion as ten 2 ms frames over those 20 ms (a
+    // reference computed without any slip), instead of having run a 1 s frame.
+    let hair = HairType::GA1;
+    let max_frame = SimConfig::default().max_frame;
+    let start = pressing(hair, L / 2.0, -1e-5);
+    let end = pressing(hair, L / 2.0, 3e-4);
+    let mut slipping = sim(config(hair, 1, brush(&[0.0])), cantilever_factory());
+    let mut reference = sim(config(hair, 1, brush(&[0.0])), cantilever_factory());
+    for sim in [&mut slipping, &mut reference] {
+        drive(sim, 1..=10, |_| start, |_| {});
+    }
+    let t0 = 10.0 * FRAME;
+    let v = (end - start) / max_frame;
+    slipping.step_with(&command_at(hair, 11, t0 + 1.0, end, v), &mut || t0 + 1.0);
+    for k in 1..=10u64 {
+        let t = t0 + k as f64 * FRAME;
+        let x = start + (end - start) * (k as f64 * FRAME / max_frame);
+        reference.step_with(&command_at(hair, 10 + k, t, x, v), &mut || t);
+    }
+    let slipped = slipping.frame().counters.slipped;
+    println!(
+        "slipped {slipped} s; strand time {} s (reference {} s); commands at {} s",
+        slipping.strand_time(),
+        reference.strand_time(),
+        slipping.time()
+    );
+    assert!((slipped - (1.0 - max_frame)).abs() < 1e-12, "{slipped}");
+    assert!((slipping.strand_time() - reference.strand_time()).abs() < 1e-12);
+    assert_eq!(reference.frame().counters.slipped, 0.0);
+    let (q, _) = slipping.strand_state(0).unwrap();
+    let (q_ref, _) = reference.strand_state(0).unwrap();
+    let scale = q_ref.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let diff = q
+        .iter()
+        .zip(q_ref)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    let (f, f_ref) = (
+        slipping.frame().reaction.expect("pressed").force,
+        reference.frame().reaction.expect("pressed").force,
+    );
+    println!(
+        "curvatures: max |q| {scale:.3e} rad/m, max difference {diff:.3e}; felt {:.4e} N against {:.4e} N (relative difference {:.2e})",
+        f.norm(),
+        f_ref.norm(),
+        (f - f_ref).norm() / f_ref.norm()
+    );
+    // The strand is pressed: a visible deflection, not a trivial agreement at rest. Measured:
+    // curvatures 1.6e-6 of max |q| apart, forces 1.5e-5 (IDA's error at rtol 1e-4 over one
+    // 20 ms frame against ten 2 ms ones); bounds 1e-4 and 1e-3, 60x and 70x above.
+    assert!(scale > 1e-2, "{scale}");
+    assert!(diff < 1e-4 * scale, "{diff} of {scale}");
+    assert!(
+        (f - f_ref).norm() < 1e-3 * f_ref.norm(),
+        "{f} against {f_ref}"
     );
 }

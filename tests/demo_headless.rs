@@ -263,3 +263,54 @@ fn bad_input_is_a_clear_error_not_a_panic() {
         "{stderr}"
     );
 }
+
+#[test]
+fn the_3dof_model_combs_in_plane_like_the_2dof_one() {
+    // The scripted strokes stay in the wisp's bending plane, where the two models agree to
+    // 1.7e-7 m (docs/fidelity.md): the felt forces of the paper's law must agree too, to the
+    // integrator's tolerance (1e-4). Measured (GA1, 3 strands): along 3.4e-8, across 4.8e-6
+    // apart; bound 1e-4, 20x above. A 3-DOF strand that bent about its minor axis in the
+    // plane, or a generated 3-DOF set with a wrong term, changes them by far more.
+    let dir = tempfile::tempdir().unwrap();
+    let mut means = Vec::new();
+    for model in ["super-helix-2", "super-helix-3"] {
+        let out = dir.path().join(model);
+        let o = demo(&[
+            "--headless",
+            "--out",
+            out.to_str().unwrap(),
+            "--strands",
+            "3",
+            "--hair",
+            "GA1",
+            "--law",
+            "paper",
+            "--model",
+            model,
+        ]);
+        let (stdout, stderr) = text(&o);
+        assert!(o.status.success(), "{model} failed:\n{stdout}\n{stderr}");
+        assert!(stdout.contains(&format!("segments of {model}")), "{stdout}");
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(summary["solver_failures"], 0);
+        let r = &summary["rows"][0];
+        means.push((
+            r["along_par"].as_f64().unwrap(),
+            r["across_perp"].as_f64().unwrap(),
+        ));
+    }
+    let (two, three) = (means[0], means[1]);
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    println!(
+        "2-DOF along {:.6e} across {:.6e}; 3-DOF relative differences {:.2e} and {:.2e}",
+        two.0,
+        two.1,
+        rel(three.0, two.0),
+        rel(three.1, two.1)
+    );
+    assert!(two.0.abs() > 1e-2 && two.1.abs() > 1e-3, "{two:?}");
+    assert!(rel(three.0, two.0) < 1e-4, "{two:?} {three:?}");
+    assert!(rel(three.1, two.1) < 1e-4, "{two:?} {three:?}");
+}

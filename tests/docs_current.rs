@@ -216,6 +216,8 @@ fn committed_work_precision_tables_are_current() {
         // Counters are those of the first repetition; only the timing columns see the others.
         repeats: 1,
         progress: false,
+        // The committed tables are of the command without --three-dof.
+        three_dof: false,
     })
     .unwrap();
     let dir = tempfile::tempdir().unwrap();

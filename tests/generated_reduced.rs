@@ -6,11 +6,14 @@
 //! one), so they agree to rounding: 1e-12 relative to the norm is a few hundred ulps of the
 //! largest terms.
 
+mod common;
+
+use common::rel;
 use hairhandle::model::{HairType, StrandModel};
 use hairhandle::solver::KernelSet;
 use hairhandle::solver::{
-    find_kernels, generated_with, kernel_sets, required_terms, solver_for, solver_for_needs,
-    SolverKind,
+    find_kernels, generated_with, kernel_sets, required_terms, set_key, solver_for,
+    solver_for_needs, SolverKind,
 };
 use nalgebra::DMatrix;
 
@@ -23,23 +26,8 @@ fn hanging(n: usize) -> StrandModel {
 fn by_name(name: &str) -> &'static KernelSet {
     kernel_sets()
         .into_iter()
-        .find(|k| k.key.name() == name)
+        .find(|k| set_key(k).name() == name)
         .expect(name)
-}
-
-fn rel(a: &[f64], b: &[f64]) -> f64 {
-    let num: f64 = a
-        .iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).powi(2))
-        .sum::<f64>()
-        .sqrt();
-    num / b
-        .iter()
-        .map(|y| y * y)
-        .sum::<f64>()
-        .sqrt()
-        .max(f64::MIN_POSITIVE)
 }
 
 #[test]

@@ -171,7 +171,14 @@ fn the_user_puts_in_at_least_what_the_coupling_and_the_wisp_store() {
     let mut last: Option<(Vector3<f64>, Vector3<f64>)> = None;
     let mut frame_seen = u64::MAX;
     let mut observer = (0.0, 0, 0.0);
+    // The observer's reserve at the end of each contact, and at the first tick of the next.
+    let (mut touching, mut reserve_before, mut restarts) = (false, 0.0, Vec::new());
     let block = run_block(hair, None, |ls, r| {
+        if r.reaction.is_some() && !touching {
+            restarts.push((reserve_before, r.passivity.energy));
+        }
+        touching = r.reaction.is_some();
+        reserve_before = ls.haptic().passivity().energy();
         let x = r.device_tool.position.coords;
         if let Some((x0, f0)) = last {
             e_in += -f0.dot(&(x - x0));
@@ -202,6 +209,15 @@ fn the_user_puts_in_at_least_what_the_coupling_and_the_wisp_store() {
         observer.0, observer.1, observer.2
     );
     assert!(observer.0 >= -1e-12, "observer: {} J", observer.0);
+    // Each contact starts the observer from zero (the along stroke's reserve is not spent by
+    // the across stroke), and there was a reserve to drop.
+    println!("reserve at the end of a contact and at the next one's first tick: {restarts:?}");
+    assert!(restarts.len() >= 2, "{restarts:?}");
+    assert!(restarts.iter().all(|&(_, at)| at == 0.0), "{restarts:?}");
+    assert!(
+        restarts.iter().any(|&(before, _)| before > 1e-4),
+        "{restarts:?}"
+    );
     for (t0, t1) in [block.along, block.across] {
         let start = t0 + 0.06;
         let s: Vec<_> = samples

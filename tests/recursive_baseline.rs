@@ -1,6 +1,6 @@
 //! The recursive hand-written solver (`Recursive`, plain f64) against the dual-number oracle
 //! (`Handwritten`) and the generated solver on random states, and its Jacobian against central
-//! differences of its own residual.
+//! differences of its own residual, for the 2-DOF and the 3-DOF Super-Helix.
 //!
 //! All three compute the same discrete equations (`docs/discretisation.md`) with exact
 //! derivatives, by different algorithms (recursive: start-frame Newton-Euler with hand-derived
@@ -10,7 +10,7 @@
 //!
 //! Measured worst relative differences (residual, Jacobian, mass matrix, forces, placement),
 //! over every configuration of `configs`, unit and real parameters, four kinds of state,
-//! contact on and off:
+//! contact on and off, 2-DOF model:
 //!
 //! | N  | vs handwritten                          | vs generated                            |
 //! |----|-----------------------------------------|-----------------------------------------|
@@ -20,14 +20,32 @@
 //! | 13 | 3.0e-15 2.2e-15 5.0e-15 2.8e-15 1.1e-14 | 3.8e-15 1.1e-13 1.7e-15 3.7e-15 1.1e-14 |
 //! | 24 | 8.4e-15 3.7e-15 4.5e-15 8.5e-15 1.1e-14 | 9.3e-16 7.4e-15 1.3e-15 1.2e-15 5.8e-15 |
 //!
-//! The Jacobian against central differences: worst 2.1e-9 relative (the quotients' own error).
+//! The 3-DOF model against the 3-DOF oracle, the same configurations:
+//!
+//! | N  | vs handwritten                          |
+//! |----|-----------------------------------------|
+//! | 1  | 1.4e-15 1.5e-15 7.8e-16 1.4e-15 2.3e-15 |
+//! | 2  | 1.3e-15 2.2e-15 7.2e-16 1.3e-15 4.7e-15 |
+//! | 5  | 3.7e-15 1.8e-15 1.4e-15 1.5e-15 4.9e-15 |
+//! | 10 | 4.5e-15 5.1e-15 3.3e-15 1.6e-15 6.4e-15 |
+//! | 20 | 3.8e-15 3.8e-15 4.7e-15 3.5e-15 1.4e-14 |
+//! | 50 | 5.0e-15 1.1e-14 1.7e-14 4.7e-15 3.6e-14 |
+//!
+//! The Jacobian against central differences, both models: worst 2.1e-9 relative (the
+//! quotients' own error). With `k2 = 0` the 3-DOF recursion gives the 2-DOF one to 2e-16.
 //! Under IDA, the recursive solver's motion matches the others' to the integrator's tolerance.
 
+mod common;
+
+use common::{
+    assert_within, at_k2_zero, contact_for, differences, jacobian_vs_differences, model_for,
+    planar_differences, planar_quantities, rel, state, worst_of, Config, Rng, Worst,
+};
 use hairhandle::dynamics::{Handwritten, PointForce, Recursive, StrandDynamics};
 use hairhandle::integrate::{Integrator, Settings, Tolerances};
-use hairhandle::model::{HairType, StrandModel};
+use hairhandle::model::{Bending, HairType, StrandModel};
 use hairhandle::solver::{solver_for_needs, SolverKind};
-use nalgebra::{DMatrix, Vector3};
+use nalgebra::Vector3;
 
 /// Relative agreement demanded of the oracle: 18 times the worst measured (1.1e-14).
 const TOL_HANDWRITTEN: f64 = 2e-13;
@@ -37,237 +55,18 @@ const TOL_GENERATED: f64 = 2e-12;
 /// Jacobian against central differences: 48 times the worst measured (2.1e-9).
 const TOL_DIFFERENCES: f64 = 1e-7;
 
-/// Small deterministic generator (xorshift), so failures reproduce.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn sym(&mut self, scale: f64) -> f64 {
-        scale * (2.0 * self.next() - 1.0)
-    }
-}
-
-/// Which terms a model has, and how it is parametrised.
-#[derive(Clone, Copy, Debug)]
-struct Config {
-    hair: HairType,
-    /// O(1) parameters (every term of comparable size) instead of the real hair's.
-    unit: bool,
-    gravity: bool,
-    drag: bool,
-    /// Curly rest shape (rest curvature up to 5/l).
-    rest: bool,
-    damping: bool,
-    rot_inertia: bool,
-    contact: bool,
-    /// Random segment lengths instead of equal ones.
-    given_lengths: bool,
-    quadrature: usize,
-}
-
-fn model_for(n: usize, c: &Config, rng: &mut Rng) -> StrandModel {
-    let mut m = StrandModel::uniform(c.hair, 0.1, n);
-    if c.unit {
-        m.rho_a = 1.0;
-        m.ei = 0.7;
-        m.gj = 0.4;
-        m.lengths = vec![1.0 / n as f64; n];
-    }
-    if c.given_lengths {
-        let total: f64 = m.length();
-        let w: Vec<f64> = (0..n).map(|_| 0.5 + rng.next()).collect();
-        let s: f64 = w.iter().sum();
-        m.lengths = w.iter().map(|x| total * x / s).collect();
-    }
-    m.quadrature = c.quadrature;
-    m.gamma = if c.damping { m.ei * 0.01 } else { 0.0 };
-    m.nu = match (c.drag, c.unit) {
-        (false, _) => 0.0,
-        (true, true) => 0.3,
-        (true, false) => 1e-5,
-    };
-    m.rho_i = match (c.rot_inertia, c.unit) {
-        (false, _) => 0.0,
-        (true, true) => 0.05,
-        (true, false) => 1e-13,
-    };
-    m.gravity = if c.gravity {
-        Vector3::new(0.3, -1.2, -9.81)
-    } else {
-        Vector3::zeros()
-    };
-    let l = m.lengths[0];
-    m.rest = if c.rest {
-        (0..2 * n).map(|_| rng.sym(5.0 / l)).collect()
-    } else {
-        vec![0.0; 2 * n]
-    };
-    // A tilted root frame (a rotation about an oblique axis) away from the origin.
-    let axis = Vector3::new(0.3, -0.5, 0.8).normalize();
-    let r = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), 0.7);
-    m.root_frame = r.matrix() * m.root_frame;
-    m.root = Vector3::new(0.01, -0.02, 0.3);
-    m.validate().unwrap();
-    m
-}
-
-/// A random state; `kind` selects curvatures: 0 moderate, 1 some segments exactly straight
-/// and some at |W| ~ 1e-9, 2 curly (z up to ~100, every branch of the coefficient functions),
-/// 3 the whole strand exactly straight (with rates and accelerations).
-fn state(model: &StrandModel, kind: usize, rng: &mut Rng) -> (Vec<f64>, Vec<f64>) {
-    let d = model.dofs();
-    let l = model.lengths[0];
-    let kscale = match kind {
-        2 => 10.0 / l,
-        _ => 1.5 / l,
-    };
-    let mut y = vec![0.0; 2 * d];
-    let mut yp = vec![0.0; 2 * d];
-    for i in 0..d {
-        y[i] = rng.sym(kscale);
-        y[d + i] = rng.sym(kscale * 3.0);
-        yp[i] = rng.sym(kscale * 3.0);
-        yp[d + i] = rng.sym(kscale * 30.0);
-    }
-    for seg in 0..model.segments() {
-        let straight = match kind {
-            1 => seg % 3,
-            3 => 0,
-            _ => 2,
-        };
-        match straight {
-            0 => {
-                y[2 * seg] = 0.0;
-                y[2 * seg + 1] = 0.0;
-            }
-            1 => {
-                y[2 * seg] = rng.sym(1e-9);
-                y[2 * seg + 1] = rng.sym(1e-9);
-            }
-            _ => {}
-        }
-    }
-    (y, yp)
-}
-
-fn rel(a: &[f64], b: &[f64]) -> f64 {
-    let num: f64 = a
-        .iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).powi(2))
-        .sum::<f64>()
-        .sqrt();
-    let den: f64 = b.iter().map(|y| y * y).sum::<f64>().sqrt();
-    if den == 0.0 {
-        num
-    } else {
-        num / den
-    }
-}
-
-fn contact_for(model: &StrandModel, rng: &mut Rng) -> PointForce {
-    PointForce {
-        s: model.length() * (0.1 + 0.85 * rng.next()),
-        force: Vector3::new(rng.sym(1e-3), rng.sym(1e-3), rng.sym(1e-3)),
-    }
-}
-
-/// The largest relative differences of `a` from the reference `b`: residual, Jacobian, mass
-/// matrix, forces, placement (centreline and `J(s)`).
-type Worst = [f64; 5];
-
-/// Compares `a` with the reference `b` on one state to `tol`; `what` names the case in failures.
-#[allow(clippy::too_many_arguments)]
-fn compare_state(
-    a: &mut dyn StrandDynamics,
-    b: &mut dyn StrandDynamics,
-    tol: f64,
-    model: &StrandModel,
-    y: &[f64],
-    yp: &[f64],
-    contact: Option<PointForce>,
-    rng: &mut Rng,
-    what: &str,
-) -> Worst {
-    let d = model.dofs();
-    let mut worst = [0.0f64; 5];
-    a.set_contact(contact).unwrap();
-    b.set_contact(contact).unwrap();
-    let (mut r1, mut r2) = (vec![0.0; 2 * d], vec![0.0; 2 * d]);
-    a.residual(y, yp, &mut r1);
-    b.residual(y, yp, &mut r2);
-    // The bottom half (the equations of motion) on its own: the top half q' - v is trivially
-    // equal and would dominate the norm.
-    worst[0] = rel(&r1, &r2).max(rel(&r1[d..], &r2[d..]));
-    let cj = 10f64.powf(rng.sym(3.0));
-    let (mut j1, mut j2) = (DMatrix::zeros(2 * d, 2 * d), DMatrix::zeros(2 * d, 2 * d));
-    a.jacobian(cj, y, yp, &mut j1);
-    b.jacobian(cj, y, yp, &mut j2);
-    // Also the bottom rows alone (the top rows are cj I and -I in both).
-    let bottom = |j: &DMatrix<f64>| j.rows(d, d).iter().copied().collect::<Vec<f64>>();
-    worst[1] = rel(j1.as_slice(), j2.as_slice()).max(rel(&bottom(&j1), &bottom(&j2)));
-    let (mut m1, mut m2) = (DMatrix::zeros(d, d), DMatrix::zeros(d, d));
-    a.mass_matrix(&y[..d], &mut m1);
-    b.mass_matrix(&y[..d], &mut m2);
-    worst[2] = rel(m1.as_slice(), m2.as_slice());
-    let (mut f1, mut f2) = (vec![0.0; d], vec![0.0; d]);
-    a.forces(&y[..d], &y[d..], &mut f1);
-    b.forces(&y[..d], &y[d..], &mut f2);
-    // f vanishes exactly for a straight strand without loads: measure against the scale of
-    // the equations of motion (same units) when that is larger.
-    let norm = |x: &[f64]| x.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let diff: Vec<f64> = f1.iter().zip(&f2).map(|(x, y)| x - y).collect();
-    worst[3] = norm(&diff) / norm(&f2).max(norm(&r2[d..]));
-    // Placement: the centreline and J(s) at both ends, a segment boundary and a random point
-    // (positions relative to the root, which the root offset would otherwise hide).
-    let q = &y[..d];
-    let (p1, p2) = (a.centreline(q, 3), b.centreline(q, 3));
-    assert_eq!(p1.len(), 3 * model.segments() + 1, "{what}");
-    let flat = |p: &[Vector3<f64>]| {
-        p.iter()
-            .flat_map(|x| (x - model.root).iter().copied().collect::<Vec<_>>())
-            .collect::<Vec<_>>()
-    };
-    worst[4] = rel(&flat(&p1), &flat(&p2));
-    for s in [
-        0.0,
-        model.lengths[0],
-        model.length() * rng.next(),
-        model.length(),
-    ] {
-        let (mut ja, mut jb) = (DMatrix::zeros(3, d), DMatrix::zeros(3, d));
-        let ra = a.point_jacobian(q, s, &mut ja);
-        let rb = b.point_jacobian(q, s, &mut jb);
-        let e = rel((ra - model.root).as_slice(), (rb - model.root).as_slice());
-        worst[4] = worst[4].max(e).max(rel(ja.as_slice(), jb.as_slice()));
-    }
-    let names = ["residual", "jacobian", "mass matrix", "forces", "placement"];
-    for (e, name) in worst.iter().zip(names) {
-        assert!(*e < tol, "{what}: {name} differs by {e:e}");
-    }
-    worst
-}
+/// Agreement demanded of the 3-DOF recursion with the 3-DOF oracle: 14 times the worst
+/// measured (3.6e-14, a placement at N = 50; see the module documentation).
+const TOL_3DOF: f64 = 5e-13;
 
 /// The configurations tested at every N: all terms on a curly GA1 strand with contact; no
 /// rotational inertia (singular-capable mass matrix) with contact; rotational inertia without
 /// drag, damping or contact; nothing but inertia and elasticity with given lengths; other
 /// quadratures (against the oracle only: the generated sets are 4-point).
-fn configs() -> Vec<Config> {
+fn configs(three: bool) -> Vec<Config> {
     let all = Config {
-        hair: HairType::GA1,
-        unit: false,
-        gravity: true,
-        drag: true,
-        rest: true,
-        damping: true,
-        rot_inertia: true,
-        contact: true,
-        given_lengths: false,
-        quadrature: 4,
+        three,
+        ..Config::ALL
     };
     vec![
         all,
@@ -311,22 +110,20 @@ fn configs() -> Vec<Config> {
 const SEGMENTS: [usize; 5] = [1, 2, 5, 13, 24];
 
 /// Worst differences against both references over every configuration, unit and real
-/// parameters, four kinds of state and contact on and off, at `n` segments.
-fn worst_at(n: usize) -> (Worst, Worst) {
+/// parameters, four kinds of state and contact on and off, at `n` segments (the generated
+/// solver only where a kernel set covers the model: 2-DOF, 4 Gauss points; the 3-DOF model
+/// to `TOL_3DOF`).
+fn worst_at(n: usize, three: bool) -> (Worst, Worst) {
+    let tol = if three { TOL_3DOF } else { TOL_HANDWRITTEN };
     let (mut vs_oracle, mut vs_generated) = ([0.0f64; 5], [0.0f64; 5]);
-    let max = |w: &mut Worst, e: Worst| {
-        for (a, b) in w.iter_mut().zip(e) {
-            *a = a.max(b);
-        }
-    };
-    for (ci, base) in configs().iter().enumerate() {
+    for (ci, base) in configs(three).iter().enumerate() {
         for unit in [true, false] {
             let c = Config { unit, ..*base };
             let mut rng = Rng(1 + 1000 * n as u64 + 10 * ci as u64 + unit as u64);
             let model = model_for(n, &c, &mut rng);
-            let mut rec = Recursive::new(model.clone()).expect("a 2-DOF model");
+            let mut rec = Recursive::new(model.clone()).expect("a recursion for both models");
             let mut hw = Handwritten::new(model.clone());
-            let mut gen = (c.quadrature == 4).then(|| {
+            let mut gen = (c.quadrature == 4 && !three).then(|| {
                 solver_for_needs(&model, SolverKind::Generated, true).expect("a g4 kernel set")
             });
             for kind in 0..4 {
@@ -334,31 +131,14 @@ fn worst_at(n: usize) -> (Worst, Worst) {
                     let (y, yp) = state(&model, kind, &mut rng);
                     let contact = (c.contact && trial == 1).then(|| contact_for(&model, &mut rng));
                     let what = format!("N={n} {c:?} kind={kind} trial={trial}");
-                    let e = compare_state(
-                        &mut rec,
-                        &mut hw,
-                        TOL_HANDWRITTEN,
-                        &model,
-                        &y,
-                        &yp,
-                        contact,
-                        &mut rng,
-                        &format!("{what} vs handwritten"),
-                    );
-                    max(&mut vs_oracle, e);
+                    let e = differences(&mut rec, &mut hw, &model, &y, &yp, contact, &mut rng);
+                    assert_within(&e, tol, &format!("{what} vs handwritten"));
+                    worst_of(&mut vs_oracle, e);
                     if let Some(g) = gen.as_mut() {
-                        let e = compare_state(
-                            &mut rec,
-                            g.as_mut(),
-                            TOL_GENERATED,
-                            &model,
-                            &y,
-                            &yp,
-                            contact,
-                            &mut rng,
-                            &format!("{what} vs generated"),
-                        );
-                        max(&mut vs_generated, e);
+                        let e =
+                            differences(&mut rec, g.as_mut(), &model, &y, &yp, contact, &mut rng);
+                        assert_within(&e, TOL_GENERATED, &format!("{what} vs generated"));
+                        worst_of(&mut vs_generated, e);
                     }
                 }
             }
@@ -367,49 +147,38 @@ fn worst_at(n: usize) -> (Worst, Worst) {
     (vs_oracle, vs_generated)
 }
 
+fn show(w: Worst) -> String {
+    w.map(|x| format!("{x:.1e}")).join(" ")
+}
+
 #[test]
 fn recursive_matches_handwritten_and_generated() {
     for n in SEGMENTS {
-        let (a, b) = worst_at(n);
-        let f = |w: Worst| w.map(|x| format!("{x:.1e}")).join(" ");
-        eprintln!("N={n:<3} worst relative difference (residual jacobian mass forces placement): vs handwritten {}, vs generated {}", f(a), f(b));
+        let (a, b) = worst_at(n, false);
+        eprintln!("N={n:<3} worst relative difference (residual jacobian mass forces placement): vs handwritten {}, vs generated {}", show(a), show(b));
     }
 }
 
-/// Central differences of the recursive residual along `e_c` (y) + `cj e_c` (y'), against
-/// the recursive Jacobian's column c.
+/// The 3-DOF model at N = 1 .. 50 against the 3-DOF oracle, every configuration of `configs`.
+#[test]
+fn recursive_3dof_matches_the_oracle() {
+    for n in [1, 2, 5, 10, 20, 50] {
+        let (a, _) = worst_at(n, true);
+        eprintln!("3-DOF N={n:<3} worst relative difference (residual jacobian mass forces placement) vs handwritten: {}", show(a));
+    }
+}
+
+/// Central differences of the recursive residual against the recursive Jacobian.
 fn central_differences(n: usize, c: &Config, kind: usize, seed: u64) -> f64 {
     let mut rng = Rng(seed);
     let model = model_for(n, c, &mut rng);
-    let mut rec = Recursive::new(model.clone()).expect("a 2-DOF model");
+    let mut rec = Recursive::new(model.clone()).expect("a recursion for both models");
     if c.contact {
         rec.set_contact(Some(contact_for(&model, &mut rng)))
             .unwrap();
     }
-    let d = model.dofs();
     let (y, yp) = state(&model, kind, &mut rng);
-    let cj = 37.0;
-    let mut jac = DMatrix::zeros(2 * d, 2 * d);
-    rec.jacobian(cj, &y, &yp, &mut jac);
-    let (mut rp, mut rm) = (vec![0.0; 2 * d], vec![0.0; 2 * d]);
-    let mut fd = DMatrix::zeros(2 * d, 2 * d);
-    for col in 0..2 * d {
-        // Step relative to the entry's size: truncation O(h^2) and rounding O(eps/h) are both
-        // near 1e-10 of the column's scale.
-        let h = 1e-5 * (1.0 + y[col].abs());
-        let (mut y1, mut yp1, mut y2, mut yp2) = (y.clone(), yp.clone(), y.clone(), yp.clone());
-        y1[col] += h;
-        yp1[col] += cj * h;
-        y2[col] -= h;
-        yp2[col] -= cj * h;
-        rec.residual(&y1, &yp1, &mut rp);
-        rec.residual(&y2, &yp2, &mut rm);
-        for r in 0..2 * d {
-            fd[(r, col)] = (rp[r] - rm[r]) / (2.0 * h);
-        }
-    }
-    let bottom = |j: &DMatrix<f64>| j.rows(d, d).iter().copied().collect::<Vec<f64>>();
-    rel(jac.as_slice(), fd.as_slice()).max(rel(&bottom(&jac), &bottom(&fd)))
+    jacobian_vs_differences(&mut rec, &y, &yp, 37.0)
 }
 
 #[test]
@@ -417,8 +186,8 @@ fn recursive_jacobian_matches_central_differences() {
     // Relative to the norm: the difference quotients are good to about 1e-9 of it (see the step
     // choice); an error in one derivative term is of the order of the term itself.
     let mut worst = 0.0f64;
-    for n in SEGMENTS {
-        for (ci, c) in configs().iter().enumerate() {
+    for (n, three) in SEGMENTS.iter().flat_map(|&n| [(n, false), (n, true)]) {
+        for (ci, c) in configs(three).iter().enumerate() {
             let c = Config { unit: true, ..*c };
             for kind in [0, 1, 3] {
                 let e = central_differences(n, &c, kind, 99 + 7 * n as u64 + ci as u64);
@@ -453,14 +222,14 @@ const PUSH: PointForce = PointForce {
     force: Vector3::new(2e-5, -1e-5, 0.0),
 };
 
-/// The final state of a 6-segment H1 strand with every term, released from rest in its curly
-/// rest shape with its root tilted, pushed for 0.05 s, under IDA (rtol 1e-10) with `kind`'s
-/// analytic Jacobian.
-fn pushed_strand(kind: SolverKind) -> Vec<f64> {
+/// The final state of a 6-segment H1 strand with every term (of the 3-DOF model if `three`),
+/// released from rest in its curly rest shape with its root tilted, pushed for 0.05 s, under
+/// IDA (rtol 1e-10) with `kind`'s analytic Jacobian.
+fn pushed_strand(kind: SolverKind, three: bool) -> Vec<f64> {
     let mut rng = Rng(5);
     let c = Config {
         hair: HairType::H1,
-        ..configs()[0]
+        ..configs(three)[0]
     };
     let model = model_for(6, &c, &mut rng);
     let q0 = model.rest.clone();
@@ -482,10 +251,61 @@ fn recursive_integrates_like_generated_and_handwritten() {
     // differences change IDA's step sequence. Measured at rtol 1e-10: recursive vs generated
     // 4.0e-11, vs handwritten 4.0e-11 (generated vs handwritten 4.6e-11, the same size);
     // the tolerance 1e-9 is 25 times that. A wrong term shows as its share of the motion.
-    let rec = pushed_strand(SolverKind::Recursive);
+    let rec = pushed_strand(SolverKind::Recursive, false);
     for kind in [SolverKind::Generated, SolverKind::Handwritten] {
-        let e = rel(&rec, &pushed_strand(kind));
+        let e = rel(&rec, &pushed_strand(kind, false));
         eprintln!("recursive vs {kind} after 0.05 s under IDA: {e:.1e} relative");
         assert!(e < 1e-9, "{kind}: {e:e}");
     }
+}
+
+#[test]
+fn recursive_3dof_integrates_like_the_oracle() {
+    // As above for the 3-DOF model (no generated 3-DOF solver to compare with here). Measured
+    // at rtol 1e-10: 4.7e-11 relative; the tolerance 1e-9 is the 2-DOF test's.
+    let e = rel(
+        &pushed_strand(SolverKind::Recursive, true),
+        &pushed_strand(SolverKind::Handwritten, true),
+    );
+    eprintln!("3-DOF recursive vs handwritten after 0.05 s under IDA: {e:.1e} relative");
+    assert!(e < 1e-9, "{e:e}");
+}
+
+/// The exact limit in the recursion itself: at states with `k2 = k2' = k2'' = 0` the 3-DOF
+/// recursion's residual, iteration matrix, mass matrix and forces restricted to `(k0, k1)`
+/// are the 2-DOF recursion's (its own planar closed forms and tangents), with every term and
+/// a contact, at N = 1, 2, 5, 13.
+#[test]
+fn recursive_3dof_with_k2_zero_is_the_2dof_recursion() {
+    let mut worst = [0.0f64; 4];
+    for n in [1, 2, 5, 13] {
+        let mut rng = Rng(77 + n as u64);
+        let c = Config {
+            unit: true,
+            ..Config::ALL
+        };
+        let m2 = model_for(n, &c, &mut rng);
+        // The minor-axis stiffness does not enter at k2 = 0 rows; any positive value.
+        let m3 = m2.clone().with_bending(Bending::Both { ei2: 3.1 });
+        let (mut r2s, mut r3s) = (
+            Recursive::new(m2.clone()).unwrap(),
+            Recursive::new(m3.clone()).unwrap(),
+        );
+        let contact = Some(contact_for(&m2, &mut rng));
+        r2s.set_contact(contact).unwrap();
+        r3s.set_contact(contact).unwrap();
+        let (y, yp) = state(&m2, 0, &mut rng);
+        let e = planar_differences(
+            &at_k2_zero(&mut r3s, &y, &yp, 321.0),
+            &planar_quantities(&mut r2s, &y, &yp, 321.0),
+            rel,
+        );
+        for (w, e) in worst.iter_mut().zip(e) {
+            *w = w.max(e);
+        }
+    }
+    eprintln!("3-DOF recursion at k2 = 0 vs the 2-DOF recursion: residual {:.1e}, Jacobian {:.1e}, mass matrix {:.1e}, forces {:.1e}", worst[0], worst[1], worst[2], worst[3]);
+    // Different closed forms of the same quantities (the spatial ones with exact zeros for
+    // every k2 term): rounding only, measured at most 2.1e-16 (the Jacobian); 1e-14 demanded.
+    assert!(worst.iter().all(|&w| w < 1e-14), "{worst:?}");
 }

@@ -16,6 +16,7 @@ fn quick_hanging() -> Report {
         quick: true,
         repeats: 1,
         progress: false,
+        three_dof: true,
     })
     .unwrap()
 }
@@ -121,7 +122,29 @@ fn quick_report_properties_and_files() {
     // Linearly implicit Euler is stable at 1 ms; first order, so about 0.1 mm here.
     assert!(implicit.outcome.finished() && implicit.errors.unwrap().series_max < 1e-3);
 
-    // 6. Files.
+    // 6. The 3-DOF model of the same strand, against its own reference: its error follows
+    //    the tolerance like the 2-DOF model's (item 1; measured about 100-fold per step), and
+    //    the equal-error table finds a 3-DOF run for the loosest level.
+    let three: Vec<&Row> = report
+        .rows_of("hanging", Family::ThreeDof)
+        .into_iter()
+        .filter(|r| r.equations == SolverKind::Handwritten)
+        .collect();
+    assert_eq!(three.len(), rtols.len());
+    let errs: Vec<f64> = three
+        .iter()
+        .map(|r| r.errors.expect("finished").series_max)
+        .collect();
+    for w in errs.windows(2) {
+        assert!(w[1] < w[0], "3-DOF error does not decrease: {errs:?}");
+    }
+    assert!(errs[0] / errs[errs.len() - 1] > 1e3, "{errs:?}");
+    assert!(three.iter().all(|r| r.reference.starts_with("3-DOF")));
+    let equal = report.equal_error_table();
+    assert_eq!(equal.rows.len(), 4);
+    assert!(!equal.rows[0][4].starts_with("none"), "{:?}", equal.rows[0]);
+
+    // 7. Files.
     let dir = tempfile::tempdir().unwrap();
     let files = report
         .write(
@@ -155,6 +178,7 @@ fn unknown_scene_is_a_typed_error() {
         quick: true,
         repeats: 1,
         progress: false,
+        three_dof: true,
     })
     .unwrap_err();
     assert!(matches!(err, ReportError::UnknownScene(..)), "{err}");

@@ -159,9 +159,9 @@ const RUNS: &[&str] = &[
     "runs_longest_hair",
 ];
 
-/// Accepted scenes of the 3-DOF model: the generated solvers are 2-DOF only, so these run
-/// with `--solver handwritten` (and the default refuses them, naming the model).
-const RUNS_HANDWRITTEN: &[&str] = &["runs_three_dof_curly"];
+/// Accepted scenes of the 3-DOF model: run with the default (generated) equations, which
+/// serve them from the 3-DOF kernel sets, and with `--solver handwritten`.
+const RUNS_THREE_DOF: &[&str] = &["runs_three_dof_curly"];
 
 /// Wall time allowed for one accepted scene (each takes well under a second).
 const RUN_LIMIT: Duration = Duration::from_secs(120);
@@ -221,7 +221,7 @@ fn every_fixture_is_in_a_table() {
         .iter()
         .map(|c| c.0)
         .chain(RUNS.iter().copied())
-        .chain(RUNS_HANDWRITTEN.iter().copied())
+        .chain(RUNS_THREE_DOF.iter().copied())
         .map(String::from)
         .collect();
     listed.sort();
@@ -292,15 +292,15 @@ fn absurd_scenes_are_refused_naming_field_and_line() {
 fn extreme_scenes_within_the_limits_run_to_an_end() {
     let tmp = tempfile::tempdir().expect("temp dir");
     let mut failures = Vec::new();
-    let runs = RUNS.iter().map(|n| (n, "generated"));
-    for (&name, solver) in runs.chain(RUNS_HANDWRITTEN.iter().map(|n| (n, "handwritten"))) {
+    let runs = RUNS.iter().chain(RUNS_THREE_DOF).map(|n| (n, "generated"));
+    for (&name, solver) in runs.chain(RUNS_THREE_DOF.iter().map(|n| (n, "handwritten"))) {
         let path = fixture(name);
         if let Err(e) = Scene::load(&path) {
             failures.push(format!("{name}: refused: {e}"));
             continue;
         }
-        let out_dir = tmp.path().join(name);
-        // The default (generated) equations: every segment count of the 2-DOF model has them.
+        let out_dir = tmp.path().join(format!("{name}-{solver}"));
+        // The default (generated) equations: every segment count of both models has them.
         let args = [
             path.as_os_str(),
             "--out".as_ref(),
@@ -334,18 +334,16 @@ fn extreme_scenes_within_the_limits_run_to_an_end() {
 }
 
 #[test]
-fn the_default_generated_equations_refuse_a_3dof_scene_by_name() {
+fn a_3dof_scene_runs_on_the_generated_3dof_kernels_by_default() {
     let tmp = tempfile::tempdir().expect("temp dir");
-    for &name in RUNS_HANDWRITTEN {
+    for &name in RUNS_THREE_DOF {
         let path = fixture(name);
         let args = [path.as_os_str(), "--out".as_ref(), tmp.path().as_os_str()];
         let out = simulate(&args, RUN_LIMIT).expect("stops");
         let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{stderr}");
-        assert!(
-            stderr.contains("super-helix-3") && stderr.contains("handwritten"),
-            "{stderr}"
-        );
+        assert!(out.status.success(), "{stderr}");
+        let summary = std::fs::read_to_string(tmp.path().join("summary.json")).expect("summary");
+        assert!(summary.contains("(kernels-sh3-g4-"), "{name}: {summary}");
     }
 }
 

@@ -1,7 +1,9 @@
 //! Names of solvers and kernel sets: canonical, round-tripping, and the regeneration command
 //! a user is told to run.
 
-use hairhandle::solver::spec::{KernelKey, Lengths, SolverSpec, Terms, SHIPPED_KERNELS};
+use hairhandle::solver::spec::{
+    shipped_sets, KernelKey, Lengths, Model, SetKey, SolverSpec, Terms, SHIPPED_KERNELS,
+};
 
 #[test]
 fn kernel_names_round_trip_and_only_canonical_names_parse() {
@@ -40,6 +42,51 @@ fn kernel_names_round_trip_and_only_canonical_names_parse() {
     }
     let err = KernelKey::from_terms(4, "drag,damping").unwrap_err();
     assert!(err.contains("`damping` is a run-time term"), "{err}");
+}
+
+#[test]
+fn set_names_carry_the_model_and_round_trip() {
+    let drag = KernelKey::from_terms(4, "drag").unwrap();
+    let two = SetKey::two(drag);
+    let three = SetKey {
+        model: Model::SuperHelix3,
+        kernels: drag,
+    };
+    // 2-DOF sets keep the names (and files) they had before the 3-DOF model.
+    assert_eq!(
+        (two.name(), two.file_name()),
+        ("kernels-g4-drag".into(), "kernels_g4_drag.rs".into())
+    );
+    assert_eq!(
+        (three.name(), three.file_name()),
+        (
+            "kernels-sh3-g4-drag".into(),
+            "kernels_sh3_g4_drag.rs".into()
+        )
+    );
+    assert_eq!(
+        three.regenerate_command(),
+        "cargo run -p hairhandle-codegen --release -- --model super-helix-3 --terms drag"
+    );
+    assert_eq!(two.regenerate_command(), drag.regenerate_command());
+    let sets = shipped_sets();
+    assert_eq!(sets.len(), 2 * SHIPPED_KERNELS.len());
+    for set in sets {
+        assert_eq!(SetKey::parse(&set.name()).unwrap(), set, "{set}");
+        assert_eq!(SetKey::parse(&set.module_name()).unwrap(), set, "{set}");
+    }
+    for bad in [
+        "kernels-sh3-g4-none",
+        "kernels-sh2-g4-drag",
+        "kernels-sh3-drag",
+    ] {
+        assert!(SetKey::parse(bad).is_err(), "{bad} parsed");
+    }
+    for m in Model::ALL {
+        assert_eq!(Model::parse(m.name()), Ok(m));
+        assert_eq!(Model::with_coords(m.coords()), Some(m));
+    }
+    assert!(Model::parse("super-helix-4").is_err());
 }
 
 #[test]

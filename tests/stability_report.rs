@@ -103,7 +103,8 @@ fn command_line_parses() {
             out: "out/work-precision".into(),
             scene: vec!["hanging".into(), "curly".into()],
             quick: false,
-            repeats: Some(5)
+            repeats: Some(5),
+            three_dof: false,
         }
     );
     assert!(Cli::try_parse_from(["x", "work-precision", "--repeats", "0"]).is_err());

@@ -8,11 +8,14 @@
 //! `n1 = y` (major axis), `n2 = z`. Bending about `n1` (`k1`, stiffness `EI`) moves the strand
 //! along `z`, bending about `n2` (`k2`, stiffness `EI2 = e^2 EI`) along `y`.
 
+mod common;
+
+use common::{at_k2_zero, planar_differences, planar_quantities};
 use hairhandle::dynamics::{energy, Handwritten, NoLoad, PointForce, StrandDynamics};
 use hairhandle::integrate::{Integrator, Tolerances};
 use hairhandle::model::kinematics::{centreline, point_jacobian};
 use hairhandle::model::{Bending, HairType, StrandModel};
-use hairhandle::solver::{preferred_kind, solver_for, SolverError, SolverKind};
+use hairhandle::solver::{preferred_kind, solver_for, SolverKind};
 use hairhandle::statics::equilibrium_under_load;
 use hairhandle::validation::cantilever_omega;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
@@ -70,15 +73,18 @@ fn model_shape_stiffness_and_validation() {
 }
 
 #[test]
-fn two_dof_only_solvers_refuse_the_3dof_model() {
+fn every_solver_serves_the_3dof_model() {
     let m = cantilever3(3);
-    for kind in [SolverKind::Generated, SolverKind::Recursive] {
-        let err = solver_for(&m, kind).err().expect("refused");
-        assert!(matches!(err, SolverError::Unsupported(_)), "{err}");
-        assert!(err.to_string().contains("super-helix-3"), "{err}");
-    }
-    assert_eq!(preferred_kind(&m, true), SolverKind::Handwritten);
+    // The 3-DOF kernel sets are compiled in (tests/generated_three_dof.rs checks them).
+    assert_eq!(preferred_kind(&m, true), SolverKind::Generated);
+    let gen = solver_for(&m, SolverKind::Generated).unwrap();
+    assert!(gen.name().contains("kernels-sh3-g4-"), "{}", gen.name());
     assert!(solver_for(&m, SolverKind::Handwritten).is_ok());
+    // The recursive baseline has both models (tests/recursive_baseline.rs).
+    assert_eq!(
+        solver_for(&m, SolverKind::Recursive).unwrap().name(),
+        "recursive"
+    );
 }
 
 /// Straight strand: `r(s) = s n0`, the root frame everywhere, and the point Jacobian in
@@ -390,36 +396,25 @@ fn two_dof(m: &StrandModel) -> StrandModel {
     m.clone().with_bending(Bending::MajorAxis)
 }
 
-/// Indices of `(k0, k1)` of every segment in the 3-DOF state `(q, v)`.
-fn planar_rows(n: usize) -> Vec<usize> {
-    let d = 3 * n;
-    (0..2)
-        .flat_map(|half| (0..n).flat_map(move |s| [half * d + 3 * s, half * d + 3 * s + 1]))
-        .collect()
-}
-
-/// Embeds a 2-DOF vector `(k0, k1 per segment)` into 3-DOF coordinates with `k2 = 0`.
-fn embed(x: &[f64]) -> Vec<f64> {
-    x.chunks(2).flat_map(|c| [c[0], c[1], 0.0]).collect()
-}
-
 /// The exact limit, term by term: at states with `k2 = k2' = k2'' = 0` the 3-DOF oracle's
 /// residual, iteration matrix, mass matrix and forces restricted to `(k0, k1)` are the 2-DOF
 /// equations (with gravity, drag, rotational inertia, damping, rest curvature and a contact):
 /// those of the 2-DOF oracle (its own closed form of the segment map) and, as an
-/// independent derivation, those of the generated 2-DOF solver (Symbolica).
+/// independent derivation, those of the generated 2-DOF solver (Symbolica). The generated
+/// 3-DOF solver (its own kernel set) gives the generated 2-DOF equations the same way.
 #[test]
 fn k2_held_at_zero_gives_the_2dof_equations() {
     let mut rng = Rng(11);
     let mut worst = [0.0f64; 4];
     let mut worst_gen = [0.0f64; 4];
+    let mut worst_gen3 = [0.0f64; 4];
     for n in [1, 2, 4, 7] {
         let mut m3 = random_model(n, &mut rng);
         for seg in 0..n {
             m3.rest[3 * seg + 2] = 0.0;
         }
         let m2 = two_dof(&m3);
-        let (d2, d3) = (2 * n, 3 * n);
+        let d2 = 2 * n;
         let contact = Some(PointForce {
             s: 0.7 * m3.length(),
             force: Vector3::new(1e-6, -2e-6, 3e-6),
@@ -429,6 +424,8 @@ fn k2_held_at_zero_gives_the_2dof_equations() {
         h3.set_contact(contact).unwrap();
         let mut gen = solver_for(&m2, SolverKind::Generated).expect("a g4 kernel set with contact");
         gen.set_contact(contact).unwrap();
+        let mut gen3 = solver_for(&m3, SolverKind::Generated).expect("a 3-DOF set with contact");
+        gen3.set_contact(contact).unwrap();
         let rand = |k: f64, rng: &mut Rng| (0..d2).map(|_| k * rng.next()).collect::<Vec<_>>();
         let (q, v, qp, vp) = (
             rand(60.0, &mut rng),
@@ -438,9 +435,6 @@ fn k2_held_at_zero_gives_the_2dof_equations() {
         );
         let y2: Vec<f64> = q.iter().chain(&v).copied().collect();
         let yp2: Vec<f64> = qp.iter().chain(&vp).copied().collect();
-        let y3: Vec<f64> = embed(&q).into_iter().chain(embed(&v)).collect();
-        let yp3: Vec<f64> = embed(&qp).into_iter().chain(embed(&vp)).collect();
-        let rows = planar_rows(n);
         let rel = |a: &[f64], b: &[f64]| {
             let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             a.iter()
@@ -448,41 +442,19 @@ fn k2_held_at_zero_gives_the_2dof_equations() {
                 .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
                 / scale
         };
-        let (mut r2, mut r3) = (vec![0.0; 2 * d2], vec![0.0; 2 * d3]);
-        h2.residual(&y2, &yp2, &mut r2);
-        h3.residual(&y3, &yp3, &mut r3);
-        let r3p: Vec<f64> = rows.iter().map(|&i| r3[i]).collect();
         // The dynamic rows (the kinematic rows q' - v are trivially equal and far larger).
-        worst[0] = worst[0].max(rel(&r3p[d2..], &r2[d2..]));
-        gen.residual(&y2, &yp2, &mut r2);
-        worst_gen[0] = worst_gen[0].max(rel(&r3p[d2..], &r2[d2..]));
-        let (mut j2, mut j3) = (
-            DMatrix::zeros(2 * d2, 2 * d2),
-            DMatrix::zeros(2 * d3, 2 * d3),
-        );
-        h2.jacobian(1234.0, &y2, &yp2, &mut j2);
-        h3.jacobian(1234.0, &y3, &yp3, &mut j3);
-        let j3p = j3.select_rows(&rows).select_columns(&rows);
-        let dynamic = |j: &DMatrix<f64>| j.rows(d2, d2).into_owned();
-        worst[1] = worst[1].max(rel(dynamic(&j3p).as_slice(), dynamic(&j2).as_slice()));
-        gen.jacobian(1234.0, &y2, &yp2, &mut j2);
-        worst_gen[1] = worst_gen[1].max(rel(dynamic(&j3p).as_slice(), dynamic(&j2).as_slice()));
-        let (mut m2m, mut m3m) = (DMatrix::zeros(d2, d2), DMatrix::zeros(d3, d3));
-        h2.mass_matrix(&q, &mut m2m);
-        h3.mass_matrix(&embed(&q), &mut m3m);
-        let planar = &rows[..d2];
-        let m3p = m3m.select_rows(planar).select_columns(planar);
-        worst[2] = worst[2].max(rel(m3p.as_slice(), m2m.as_slice()));
-        gen.mass_matrix(&q, &mut m2m);
-        worst_gen[2] = worst_gen[2].max(rel(m3p.as_slice(), m2m.as_slice()));
-        let (mut f2, mut f3) = (vec![0.0; d2], vec![0.0; d3]);
-        h2.forces(&q, &v, &mut f2);
-        h3.forces(&embed(&q), &embed(&v), &mut f3);
-        let f3p: Vec<f64> = planar.iter().map(|&i| f3[i]).collect();
-        worst[3] = worst[3].max(rel(&f3p, &f2));
-        gen.forces(&q, &v, &mut f2);
-        worst_gen[3] = worst_gen[3].max(rel(&f3p, &f2));
+        let three = at_k2_zero(&mut h3, &y2, &yp2, 1234.0);
+        let two_gen = planar_quantities(gen.as_mut(), &y2, &yp2, 1234.0);
+        let e = planar_differences(&three, &planar_quantities(&mut h2, &y2, &yp2, 1234.0), rel);
+        let eg = planar_differences(&three, &two_gen, rel);
+        let eg3 = planar_differences(&at_k2_zero(gen3.as_mut(), &y2, &yp2, 1234.0), &two_gen, rel);
+        for i in 0..4 {
+            worst[i] = worst[i].max(e[i]);
+            worst_gen[i] = worst_gen[i].max(eg[i]);
+            worst_gen3[i] = worst_gen3[i].max(eg3[i]);
+        }
     }
+    println!("k2 = 0, generated 3-DOF against generated 2-DOF: residual {:e}, Jacobian {:e}, mass matrix {:e}, forces {:e}", worst_gen3[0], worst_gen3[1], worst_gen3[2], worst_gen3[3]);
     println!("k2 = 0 against the generated 2-DOF solver: residual {:e}, Jacobian {:e}, mass matrix {:e}, forces {:e}", worst_gen[0], worst_gen[1], worst_gen[2], worst_gen[3]);
     println!("k2 = 0: largest relative differences, residual {:e}, Jacobian {:e}, mass matrix {:e}, forces {:e}", worst[0], worst[1], worst[2], worst[3]);
     // The 2-DOF oracle evaluates its own closed form (`segment_map`), the 3-DOF one the
@@ -490,6 +462,10 @@ fn k2_held_at_zero_gives_the_2dof_equations() {
     // again: rounding only (measured at most 1.3e-16 and 3.4e-16 of the largest entry).
     assert!(worst.iter().all(|&w| w < 3e-14), "{worst:?}");
     assert!(worst_gen.iter().all(|&w| w < 3e-14), "{worst_gen:?}");
+    // Two Symbolica derivations (the 3-DOF set's k2 terms vanish exactly at k2 = 0), optimised
+    // into different programs: rounding only (measured at most 1.8e-16 of the largest entry,
+    // the Jacobian; bound 56 times above).
+    assert!(worst_gen3.iter().all(|&w| w < 1e-14), "{worst_gen3:?}");
 }
 
 /// `EI2 -> infinity`: the static shape of a strand loaded in both planes tends to the 2-DOF

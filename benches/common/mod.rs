@@ -1,7 +1,7 @@
 //! Pieces shared by the haptic benches.
 
 use hairhandle::interaction::{
-    comb_session, CombSession, Interaction, InteractionConfig, StrokeSpeeds,
+    comb_session, CombSession, Interaction, InteractionConfig, InteractionReport, StrokeSpeeds,
 };
 use hairhandle::model::HairType;
 
@@ -47,4 +47,62 @@ pub fn drive(it: &mut Interaction, session: &CombSession) -> f64 {
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
     contact_ticks as f64 / seen.max(1) as f64
+}
+
+/// Prints what a real-time session measured: the haptic thread's rate, period error and tick
+/// compute time, the guard, and the simulation's pace and work. `title` names the session.
+pub fn print_session(title: &str, r: &InteractionReport, in_contact: f64) {
+    let h = &r.haptic;
+    let (j, c) = (h.period.jitter(), h.tick_compute.jitter());
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!(
+        "\n== real-time session: {title} (load average {}) ==",
+        load.split_whitespace()
+            .take(3)
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    println!(
+        "haptic thread: {}; real-time priority: {}",
+        h.error.as_deref().unwrap_or("ran to the end"),
+        match &h.priority {
+            Some(Ok(())) => "yes".to_owned(),
+            Some(Err(e)) => format!("no, {e}"),
+            None => "not requested".to_owned(),
+        }
+    );
+    println!(
+        "haptic: {} ticks, {:.1} Hz; period error median {:.0} us, p99 {:.0} us, max {:.0} us; {} periods > 2 ms, {} deadlines skipped",
+        h.period.count() + 1,
+        h.period.rate(),
+        j.median_us,
+        j.p99_us,
+        j.max_us,
+        h.period.overruns(),
+        h.skipped
+    );
+    println!(
+        "tick compute: p50 {:.0} us, p99 {:.0} us (1 us bins, upper edges), mean {:.1} us, max {:.0} us; in contact {:.0} % of the ticks; guard: {} watchdog trips, {} faults",
+        c.median_us,
+        c.p99_us,
+        h.tick_mean * 1e6,
+        c.max_us,
+        100.0 * in_contact,
+        h.guard.watchdog_trips,
+        h.guard.faults
+    );
+    let s = r.sim.counters;
+    println!(
+        "simulation: {} frames ({:.0} frames/s), real-time factor {:.3} (simulated {:.2} s in {:.2} s), capacity {:.2}x real time (busy {:.0} %), {:.0} IDA steps per simulated s, {:.2} s slipped (behind by more than a max_frame), {} solver failures",
+        s.frames,
+        s.frames as f64 / r.wall,
+        s.real_time_factor(r.wall),
+        s.sim_time,
+        r.wall,
+        s.capacity(),
+        100.0 * s.compute_time / r.wall,
+        s.ida_steps as f64 / s.sim_time.max(1e-9),
+        s.slipped,
+        r.sim.failures
+    );
 }

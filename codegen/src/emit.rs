@@ -3,7 +3,7 @@
 //! printed as straight-line Rust, plus the module around the kernels.
 
 use crate::model::{Features, KernelDef};
-use crate::spec::{KernelKey, CODEGEN_VERSION};
+use crate::spec::{Model, SetKey, CODEGEN_VERSION};
 use crate::{KernelStats, Ops};
 use std::fmt::Write;
 use std::time::Instant;
@@ -164,7 +164,7 @@ fn literal(x: f64) -> String {
 /// The kernel module of `key`: header, kernels, and the `SET` constant that hands them and
 /// their layout to the generic recursion (`src/solver/recursion.rs`).
 pub fn kernel_module(
-    key: &KernelKey,
+    key: &SetKey,
     feat: &Features,
     kernels: &str,
     stats: &[KernelStats],
@@ -189,8 +189,18 @@ pub fn kernel_module(
 
 /// The `Set` type and its constant: key, layout, operation counts and the kernels behind slice signatures
 /// (each converts to its fixed-size arrays once, so a wrong length fails loudly).
-fn set_constant(key: &KernelKey, feat: &Features, stats: &[KernelStats]) -> String {
+fn set_constant(set: &SetKey, feat: &Features, stats: &[KernelStats]) -> String {
     let mut s = String::new();
+    // The 2-DOF sets take the trait's default model (their files predate the 3-DOF model).
+    if set.model != Model::SuperHelix2 {
+        writeln!(
+            s,
+            "const MODEL: crate::solver::spec::Model = crate::solver::spec::Model::{:?};",
+            set.model
+        )
+        .unwrap();
+    }
+    let key = &set.kernels;
     s += "const SET: crate::solver::KernelSet = crate::solver::KernelSet {\n";
     writeln!(
         s,

@@ -1,8 +1,8 @@
 //! Symbolic derivation of the Super-Helix equations of motion, emitted as Rust.
 //!
 //! Stages (as in bindgen/prost: a library in stages, the command line in `main.rs`):
-//! 1. [`spec`]: what a kernel set is specialised for ([`spec::KernelKey`]: quadrature and the
-//!    in-segment terms), its name and regeneration command (crate `hairhandle-spec`, `std`
+//! 1. [`spec`]: what a kernel set is specialised for ([`spec::SetKey`]: the model, 2 or 3
+//!    coordinates per segment, and its [`spec::KernelKey`], quadrature and the in-segment terms), its name and regeneration command (crate `hairhandle-spec`, `std`
 //!    only: shared with the root crate).
 //! 2. [`model`]: the per-segment kinematics and loads derived with Symbolica (the `f_m(z)`
 //!    entire functions stay opaque; the chain rule runs through `z`), and the directional
@@ -20,7 +20,7 @@ pub mod sym;
 
 pub use hairhandle_spec::spec;
 
-use spec::KernelKey;
+use spec::SetKey;
 
 /// Operation counts of one kernel call.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -66,9 +66,11 @@ pub struct Generated {
     pub stats: Vec<KernelStats>,
 }
 
-/// Derives the kernel set `key` and returns its Rust source.
-pub fn generate(key: &KernelKey) -> Result<Generated, String> {
+/// Derives the kernel set `set` and returns its Rust source.
+pub fn generate(set: &SetKey) -> Result<Generated, String> {
+    let key = &set.kernels;
     let feat = model::Features {
+        coords: set.model.coords(),
         quadrature: key.quadrature,
         drag: key.drag,
         rot_inertia: key.rot_inertia,
@@ -83,6 +85,6 @@ pub fn generate(key: &KernelKey) -> Result<Generated, String> {
         src += &code;
         stats.push(st);
     }
-    let source = emit::kernel_module(key, &feat, &src, &stats);
+    let source = emit::kernel_module(set, &feat, &src, &stats);
     Ok(Generated { source, stats })
 }

@@ -5,13 +5,14 @@
 //! cargo run -p hairhandle-codegen --release -- --all                 # every kernel set
 //! cargo run -p hairhandle-codegen --release -- --all --check         # exit 1 on any difference
 //! cargo run -p hairhandle-codegen --release -- --quadrature 6 --terms drag,contact
+//! cargo run -p hairhandle-codegen --release -- --model super-helix-3 --terms drag
 //! ```
 //! Only what changes the derived equations is generated: the quadrature and the in-segment
 //! terms. Every segment count, lengths, gravity, rest curvature and damping are run-time data
 //! of the one recursion in `src/solver/recursion.rs`. Symbolica runs restricted without a
 //! licence key: one process at a time.
 
-use hairhandle_codegen::spec::{KernelKey, DEFAULT_QUADRATURE, SHIPPED_KERNELS};
+use hairhandle_codegen::spec::{shipped_sets, KernelKey, Model, SetKey, DEFAULT_QUADRATURE};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -27,7 +28,7 @@ fn main() -> ExitCode {
 
 /// The command line, parsed.
 struct Args {
-    keys: Vec<KernelKey>,
+    keys: Vec<SetKey>,
     check: bool,
     /// Run by [`derive_in_child`]: report a difference in the exit code.
     child: bool,
@@ -70,7 +71,7 @@ fn run() -> Result<ExitCode, String> {
 }
 
 /// Derives `key` in this process; returns whether its file differs from the derivation.
-fn derive(key: &KernelKey, args: &Args) -> Result<bool, String> {
+fn derive(key: &SetKey, args: &Args) -> Result<bool, String> {
     let t0 = std::time::Instant::now();
     let g = hairhandle_codegen::generate(key)?;
     let secs = t0.elapsed().as_secs_f64();
@@ -106,14 +107,16 @@ fn derive(key: &KernelKey, args: &Args) -> Result<bool, String> {
 const CHILD_DIFFERS: u8 = 10;
 
 /// Derives `key` in a child process of this program (see [`run`]); returns whether it differs.
-fn derive_in_child(key: &KernelKey, args: &Args) -> Result<bool, String> {
+fn derive_in_child(key: &SetKey, args: &Args) -> Result<bool, String> {
     let exe = std::env::current_exe().map_err(|e| format!("cannot find this program: {e}"))?;
     let mut cmd = std::process::Command::new(exe);
     cmd.arg("--child")
+        .arg("--model")
+        .arg(key.model.name())
         .arg("--quadrature")
-        .arg(key.quadrature.to_string())
+        .arg(key.kernels.quadrature.to_string())
         .arg("--terms")
-        .arg(key.terms_arg());
+        .arg(key.kernels.terms_arg());
     cmd.arg("--out").arg(&args.out);
     if args.check {
         cmd.arg("--check");
@@ -135,6 +138,7 @@ fn parse() -> Result<Option<Args>, String> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let mut quadrature = DEFAULT_QUADRATURE;
     let mut terms: Option<String> = None;
+    let mut model = Model::SuperHelix2;
     let (mut all, mut check, mut child) = (false, false, false);
     let mut out = root.join("generated");
     let mut stats = None;
@@ -147,6 +151,7 @@ fn parse() -> Result<Option<Args>, String> {
                 quadrature = v.parse().map_err(|_| format!("--quadrature: `{v}` is not a whole number"))?;
             }
             "--terms" => terms = Some(value()?),
+            "--model" => model = Model::parse(&value()?).map_err(|e| format!("--model: {e}"))?,
             "--all" => all = true,
             "--check" => check = true,
             "--child" => child = true,
@@ -167,10 +172,11 @@ fn parse() -> Result<Option<Args>, String> {
     }
     let mut keys = Vec::new();
     if let Some(t) = &terms {
-        keys.push(KernelKey::from_terms(quadrature, t).map_err(|e| format!("--terms: {e}"))?);
+        let kernels = KernelKey::from_terms(quadrature, t).map_err(|e| format!("--terms: {e}"))?;
+        keys.push(SetKey { model, kernels });
     }
     if all {
-        keys.extend(SHIPPED_KERNELS);
+        keys.extend(shipped_sets());
         keys.extend(present(&out)?);
     }
     keys.sort();
@@ -190,16 +196,16 @@ fn parse() -> Result<Option<Args>, String> {
 }
 
 /// Kernel sets whose files are already in `dir` (so that a user's extra set is kept fresh).
-fn present(dir: &Path) -> Result<Vec<KernelKey>, String> {
+fn present(dir: &Path) -> Result<Vec<SetKey>, String> {
     Ok(rust_files(dir)?
         .iter()
-        .filter_map(|f| KernelKey::parse(f.trim_end_matches(".rs")).ok())
+        .filter_map(|f| SetKey::parse(f.trim_end_matches(".rs")).ok())
         .collect())
 }
 
 /// `.rs` files in `dir` that none of `keys` writes.
-fn strays(dir: &Path, keys: &[KernelKey]) -> Result<Vec<String>, String> {
-    let made: Vec<String> = keys.iter().map(KernelKey::file_name).collect();
+fn strays(dir: &Path, keys: &[SetKey]) -> Result<Vec<String>, String> {
+    let made: Vec<String> = keys.iter().map(SetKey::file_name).collect();
     Ok(rust_files(dir)?
         .into_iter()
         .filter(|f| !made.contains(f))
@@ -225,7 +231,7 @@ fn rust_files(dir: &Path) -> Result<Vec<String>, String> {
 
 fn append_stats(
     file: &Path,
-    key: &KernelKey,
+    key: &SetKey,
     secs: f64,
     g: &hairhandle_codegen::Generated,
 ) -> Result<(), String> {
@@ -257,7 +263,10 @@ const HELP: &str =
   --terms LIST         in-segment terms of one kernel set: none, full, or a comma list of
                        drag, rotinertia, contact
   --quadrature G       Gauss points per segment of that set (default 4)
-  --all                the shipped kernel sets and every set already in the output folder
+  --model M            the strand model of that set: super-helix-2 (default; twist and one
+                       bend) or super-helix-3 (twist and both bends)
+  --all                the shipped kernel sets of both models and every set already in the
+                       output folder
   --check              do not write; exit 1 if a file would change or a stray file is there
   --out DIR            output folder (default: the workspace's generated/)
   --stats FILE         append one CSV line per kernel set (name, seconds, bytes, ops, per kernel)

@@ -1,7 +1,10 @@
 //! The symbolic strand model: one segment's kinematics and loads, derived with Symbolica.
 //!
+//! Both models: 2 coordinates per segment, `w = (k0, k1, 0)` (the formulas below), or 3,
+//! `w = (k0, k1, k2)` (`E = I + a [w]x + b (w w^T - |w|^2 I)`, `g_j = u e_j + b w x e_j +
+//! c (w w_j - |w|^2 e_j)`, `P = g_0`: the oracle's `segment_map_w` and `generator_w`).
 //! Everything is written in the segment's start frame, with the entire functions
-//! `f_m(z)` (`f_1 = A`, `f_2 = B`, `f_3 = C`, `z = u^2 (k0^2 + k1^2)`) as opaque symbols
+//! `f_m(z)` (`f_1 = A`, `f_2 = B`, `f_3 = C`, `z = u^2 |w|^2`) as opaque symbols
 //! differentiated by the exact rule `f_m' = (m f_{m+2} - f_{m+1}) / 2`, so that no
 //! `sin(sqrt z)/sqrt z` ever appears (see `docs/discretisation.md`):
 //!
@@ -57,9 +60,11 @@ pub struct KernelDef {
     pub outputs: Vec<Ex>,
 }
 
-/// Which terms the kernels contain.
+/// Which model and terms the kernels contain.
 #[derive(Clone, Copy, Debug)]
 pub struct Features {
+    /// Coordinates per segment: 2 (`w = (k0, k1, 0)`) or 3 (`w = (k0, k1, k2)`).
+    pub coords: usize,
     /// Gauss points per segment.
     pub quadrature: usize,
     /// Air drag.
@@ -82,6 +87,10 @@ impl Features {
     /// Constants per node.
     pub fn node_width(&self) -> usize {
         2 + self.drag as usize + self.rot_inertia as usize
+    }
+    /// A segment's own loads: generalized forces (one per coordinate), force and moment.
+    pub fn own_width(&self) -> usize {
+        self.coords + 6
     }
 }
 
@@ -108,20 +117,24 @@ impl Point {
     }
 }
 
-/// The coordinates of a segment and their time derivatives.
+/// The coordinates of a segment and their time derivatives (2 or 3 of each).
 struct Coords {
-    k: [Var; 2],
-    dk: [Var; 2],
-    ddk: [Var; 2],
+    k: Vec<Var>,
+    dk: Vec<Var>,
+    ddk: Vec<Var>,
 }
 
 impl Coords {
-    fn new() -> Self {
+    fn new(n: usize) -> Self {
+        let named = |prefix: &str| (0..n).map(|j| var(&format!("{prefix}{j}"))).collect();
         Coords {
-            k: [var("hh_k0"), var("hh_k1")],
-            dk: [var("hh_dk0"), var("hh_dk1")],
-            ddk: [var("hh_ddk0"), var("hh_ddk1")],
+            k: named("hh_k"),
+            dk: named("hh_dk"),
+            ddk: named("hh_ddk"),
         }
+    }
+    fn n(&self) -> usize {
+        self.k.len()
     }
     fn all(&self) -> Vec<Var> {
         let mut v = Vec::new();
@@ -134,6 +147,9 @@ impl Coords {
 
 /// `E(u)` (columns: the frame at `u` in the start frame).
 fn frame(c: &Coords, pt: &Point) -> M3 {
+    if c.n() == 3 {
+        return frame3(c, pt);
+    }
     let (k0, k1) = (&c.k[0].ex, &c.k[1].ex);
     let (a, b, _) = pt.abc();
     let one = int(1);
@@ -146,18 +162,75 @@ fn frame(c: &Coords, pt: &Point) -> M3 {
 
 /// `P(u)`, the centreline offset in the start frame.
 fn offset(c: &Coords, pt: &Point) -> V3 {
+    if c.n() == 3 {
+        return generators3(c, pt).swap_remove(0);
+    }
     let (k0, k1) = (&c.k[0].ex, &c.k[1].ex);
     let (_, b, cc) = pt.abc();
     V3([&pt.u - &cc * k1 * k1, &cc * k0 * k1, -(&b * k1)])
 }
 
-/// The angular generators `g_0, g_1` at `u`.
-fn generators(c: &Coords, pt: &Point) -> [V3; 2] {
+/// The angular generators `g_j` at `u`, one per coordinate.
+fn generators(c: &Coords, pt: &Point) -> Vec<V3> {
+    if c.n() == 3 {
+        return generators3(c, pt);
+    }
     let (k0, k1) = (&c.k[0].ex, &c.k[1].ex);
     let (_, b, cc) = pt.abc();
-    [
+    vec![
         V3([&pt.u - &cc * k1 * k1, &cc * k0 * k1, -(&b * k1)]),
         V3([&cc * k0 * k1, &pt.u - &cc * k0 * k0, &b * k0]),
+    ]
+}
+
+/// `E(u) = I + a [w]x + b (w w^T - |w|^2 I)` of the 3-DOF model, `w = (k0, k1, k2)` (the
+/// oracle's `segment_map_w`).
+fn frame3(c: &Coords, pt: &Point) -> M3 {
+    let (k0, k1, k2) = (&c.k[0].ex, &c.k[1].ex, &c.k[2].ex);
+    let (a, b, _) = pt.abc();
+    let one = int(1);
+    let (s12, s02, s01) = (k1 * k1 + k2 * k2, k0 * k0 + k2 * k2, k0 * k0 + k1 * k1);
+    M3([
+        [
+            &one - &b * s12,
+            &b * k0 * k1 - &a * k2,
+            &a * k1 + &b * k0 * k2,
+        ],
+        [
+            &b * k0 * k1 + &a * k2,
+            &one - &b * s02,
+            &b * k1 * k2 - &a * k0,
+        ],
+        [
+            &b * k0 * k2 - &a * k1,
+            &a * k0 + &b * k1 * k2,
+            &one - &b * s01,
+        ],
+    ])
+}
+
+/// The generators `g_j = u e_j + b w x e_j + c (w w_j - |w|^2 e_j)` of the 3-DOF model (the
+/// oracle's `generator_w`); `P(u) = g_0(u)`, as in the 2-DOF model.
+fn generators3(c: &Coords, pt: &Point) -> Vec<V3> {
+    let (k0, k1, k2) = (&c.k[0].ex, &c.k[1].ex, &c.k[2].ex);
+    let (_, b, cc) = pt.abc();
+    let u = &pt.u;
+    vec![
+        V3([
+            u - &cc * (k1 * k1 + k2 * k2),
+            &cc * k0 * k1 + &b * k2,
+            &cc * k0 * k2 - &b * k1,
+        ]),
+        V3([
+            &cc * k0 * k1 - &b * k2,
+            u - &cc * (k0 * k0 + k2 * k2),
+            &b * k0 + &cc * k1 * k2,
+        ]),
+        V3([
+            &b * k1 + &cc * k0 * k2,
+            &cc * k1 * k2 - &b * k0,
+            u - &cc * (k0 * k0 + k1 * k1),
+        ]),
     ]
 }
 
@@ -187,12 +260,15 @@ fn d_dk(e: &Ex, c: &Coords, j: usize, points: &[&Point]) -> Ex {
 /// The time derivative (through `k`, `k'` and `z` at every point).
 fn d_dt(e: &Ex, c: &Coords, points: &[&Point]) -> Ex {
     let mut rules: Vec<(Symbol, Ex)> = Vec::new();
-    for j in 0..2 {
+    for j in 0..c.n() {
         rules.push((c.k[j].sym, c.dk[j].ex.clone()));
         rules.push((c.dk[j].sym, c.ddk[j].ex.clone()));
     }
     let mut out = directional(e, &rules);
-    let kdk = &c.k[0].ex * &c.dk[0].ex + &c.k[1].ex * &c.dk[1].ex;
+    let mut kdk = &c.k[0].ex * &c.dk[0].ex + &c.k[1].ex * &c.dk[1].ex;
+    for j in 2..c.n() {
+        kdk += &c.k[j].ex * &c.dk[j].ex;
+    }
     for pt in points {
         let dz = d_dz(e, pt);
         if !crate::sym::is_zero(&dz) {
@@ -217,7 +293,7 @@ struct Relative {
     pdd: V3,
     om: V3,
     al: V3,
-    gens: [V3; 2],
+    gens: Vec<V3>,
 }
 
 fn relative(c: &Coords, pt: &Point, zero_vel: bool) -> Relative {
@@ -226,12 +302,12 @@ fn relative(c: &Coords, pt: &Point, zero_vel: bool) -> Relative {
     let gens = generators(c, pt);
     if zero_vel {
         // k' = 0: only the terms linear in k'' survive.
-        let pdd = v3_dk(&p, c, 0, &pts)
-            .scale(&c.ddk[0].ex)
-            .add(&v3_dk(&p, c, 1, &pts).scale(&c.ddk[1].ex));
-        let al = gens[0]
-            .scale(&c.ddk[0].ex)
-            .add(&gens[1].scale(&c.ddk[1].ex));
+        let mut pdd = v3_dk(&p, c, 0, &pts).scale(&c.ddk[0].ex);
+        let mut al = gens[0].scale(&c.ddk[0].ex);
+        for (j, (g, ddk)) in gens.iter().zip(&c.ddk).enumerate().skip(1) {
+            pdd = pdd.add(&v3_dk(&p, c, j, &pts).scale(&ddk.ex));
+            al = al.add(&g.scale(&ddk.ex));
+        }
         return Relative {
             p,
             pd: V3::zero(),
@@ -243,7 +319,10 @@ fn relative(c: &Coords, pt: &Point, zero_vel: bool) -> Relative {
     }
     let pd = v3_dt(&p, c, &pts);
     let pdd = v3_dt(&pd, c, &pts);
-    let om = gens[0].scale(&c.dk[0].ex).add(&gens[1].scale(&c.dk[1].ex));
+    let mut om = gens[0].scale(&c.dk[0].ex);
+    for (g, dk) in gens.iter().zip(&c.dk).skip(1) {
+        om = om.add(&g.scale(&dk.ex));
+    }
     let al = v3_dt(&om, c, &pts);
     Relative {
         p,
@@ -304,7 +383,7 @@ fn fwd_vars(feat: &Features) -> FwdVars {
     }
     let end = Point::new(l.ex.clone(), "hh_fl");
     FwdVars {
-        coords: Coords::new(),
+        coords: Coords::new(feat.coords),
         state,
         l,
         nodes,
@@ -331,7 +410,7 @@ pub fn fwd_layout(feat: &Features) -> FwdLayout {
         node_f,
         end_f,
         inputs,
-        outputs: 8 + fv.state.len(),
+        outputs: feat.own_width() + fv.state.len(),
     }
 }
 
@@ -349,7 +428,7 @@ fn fwd_group(fv: &FwdVars) -> Group {
     Group { name: "p", vars }
 }
 
-/// Outputs of the forward kernel: own generalized force (2), force (3), moment (3), end state
+/// Outputs of the forward kernel: own generalized force (one per coordinate), force (3), moment (3), end state
 /// (`S` entries; with `zero_vel`, only the acceleration and angular acceleration).
 fn fwd_outputs(fv: &FwdVars, feat: &Features, zero_vel: bool) -> Vec<Ex> {
     let c = &fv.coords;
@@ -373,7 +452,7 @@ fn fwd_outputs(fv: &FwdVars, feat: &Features, zero_vel: bool) -> Vec<Ex> {
             None
         },
     };
-    let mut gen = [int(0), int(0)];
+    let mut gen = vec![int(0); c.n()];
     let mut force = V3::zero();
     let mut moment = V3::zero();
     for (nd, pt) in fv.nodes.iter().zip(&fv.node_pts) {
@@ -406,7 +485,7 @@ fn fwd_outputs(fv: &FwdVars, feat: &Features, zero_vel: bool) -> Vec<Ex> {
         }
         force = force.add(&f);
     }
-    let mut out: Vec<Ex> = gen.to_vec();
+    let mut out: Vec<Ex> = gen;
     out.extend(force.0);
     out.extend(moment.0);
     let e = frame(c, &fv.end);
@@ -448,7 +527,7 @@ pub fn fwd_acc(feat: &Features) -> KernelDef {
 }
 
 /// Derivatives of the forward kernel with respect to the segment's own coordinates:
-/// `d/dk0`, `d/dk1`, `d/dk0' + cj d/dk0''`, `d/dk1' + cj d/dk1''`.
+/// `d/dk_j` for each `j`, then `d/dk_j' + cj d/dk_j''` for each `j`.
 pub fn fwd_dk(feat: &Features) -> KernelDef {
     let fv = fwd_vars(feat);
     let base = fwd_outputs(&fv, feat, false);
@@ -457,17 +536,19 @@ pub fn fwd_dk(feat: &Features) -> KernelDef {
     let mut points: Vec<&Point> = fv.node_pts.iter().collect();
     points.push(&fv.end);
     let mut outputs = Vec::new();
-    for j in 0..2 {
+    for j in 0..c.n() {
         outputs.extend(base.iter().map(|e| d_dk(e, c, j, &points)));
     }
-    for j in 0..2 {
+    for j in 0..c.n() {
         let rules = [(c.dk[j].sym, int(1)), (c.ddk[j].sym, cj.ex.clone())];
         outputs.extend(base.iter().map(|e| directional(e, &rules)));
     }
     KernelDef {
         name: "fwd_dk",
-        doc: "Forward kernel differentiated along the segment's own coordinates (4 directions)."
-            .into(),
+        doc: format!(
+            "Forward kernel differentiated along the segment's own coordinates ({} directions).",
+            2 * feat.coords
+        ),
         groups: vec![
             fwd_group(&fv),
             Group {
@@ -479,12 +560,14 @@ pub fn fwd_dk(feat: &Features) -> KernelDef {
     }
 }
 
-/// The forward kernel's tangent along 4 directions of its start state.
+/// The forward kernel's tangent along `2 coords` directions of its start state (the
+/// directions the Jacobian seeds per segment).
 pub fn fwd_jvp(feat: &Features) -> KernelDef {
     let fv = fwd_vars(feat);
     let base = fwd_outputs(&fv, feat, false);
     let sw = feat.state_width();
-    let t: Vec<Var> = (0..4 * sw)
+    let dirs = 2 * feat.coords;
+    let t: Vec<Var> = (0..dirs * sw)
         .map(|i| var(&format!("hh_t{}_{}", i / sw, i % sw)))
         .collect();
     let mut outputs = Vec::new();
@@ -497,7 +580,7 @@ pub fn fwd_jvp(feat: &Features) -> KernelDef {
                 .collect()
         })
         .collect();
-    for d in 0..4 {
+    for d in 0..dirs {
         for g in &grads {
             let mut acc = int(0);
             for (i, gi) in g.iter().enumerate() {
@@ -510,8 +593,9 @@ pub fn fwd_jvp(feat: &Features) -> KernelDef {
     }
     KernelDef {
         name: "fwd_jvp",
-        doc: "Forward kernel's tangent along 4 directions of the start state (coordinates fixed)."
-            .into(),
+        doc: format!(
+            "Forward kernel's tangent along {dirs} directions of the start state (coordinates fixed)."
+        ),
         groups: vec![
             fwd_group(&fv),
             Group {
@@ -533,20 +617,23 @@ struct BwdVars {
     own: Vec<Var>,
 }
 
-fn bwd_vars() -> BwdVars {
+fn bwd_vars(feat: &Features) -> BwdVars {
     let l = var("hh_l");
     BwdVars {
-        coords: Coords::new(),
+        coords: Coords::new(feat.coords),
         end: Point::new(l.ex.clone(), "hh_fl"),
         l,
         fe: (0..3).map(|i| var(&format!("hh_fe{i}"))).collect(),
         me: (0..3).map(|i| var(&format!("hh_me{i}"))).collect(),
-        own: (0..8).map(|i| var(&format!("hh_own{i}"))).collect(),
+        own: (0..feat.own_width())
+            .map(|i| var(&format!("hh_own{i}")))
+            .collect(),
     }
 }
 
 fn bwd_group(bv: &BwdVars) -> Group {
-    let mut vars = vec![bv.coords.k[0].clone(), bv.coords.k[1].clone(), bv.l.clone()];
+    let mut vars = bv.coords.k.clone();
+    vars.push(bv.l.clone());
     vars.extend(bv.end.f.iter().cloned());
     vars.extend(bv.fe.iter().cloned());
     vars.extend(bv.me.iter().cloned());
@@ -554,7 +641,7 @@ fn bwd_group(bv: &BwdVars) -> Group {
     Group { name: "b", vars }
 }
 
-/// Generalized force (2), force (3) and moment (3) at the start of a segment, from the loads
+/// Generalized force (one per coordinate), force (3) and moment (3) at the start of a segment, from the loads
 /// beyond its end (end frame, moment about the end) and its own loads.
 fn bwd_outputs(bv: &BwdVars, with_own: bool) -> Vec<Ex> {
     let c = &bv.coords;
@@ -575,8 +662,9 @@ fn bwd_outputs(bv: &BwdVars, with_own: bool) -> Vec<Ex> {
     let mut f = fs.clone();
     let mut m = ms.add(&p.cross(&fs));
     if with_own {
-        f = f.add(&V3::of(&bv.own[2..5]));
-        m = m.add(&V3::of(&bv.own[5..8]));
+        let n = c.n();
+        f = f.add(&V3::of(&bv.own[n..n + 3]));
+        m = m.add(&V3::of(&bv.own[n + 3..n + 6]));
     }
     out.extend(f.0);
     out.extend(m.0);
@@ -584,8 +672,8 @@ fn bwd_outputs(bv: &BwdVars, with_own: bool) -> Vec<Ex> {
 }
 
 /// The backward kernel (linear in the loads).
-pub fn bwd() -> KernelDef {
-    let bv = bwd_vars();
+pub fn bwd(feat: &Features) -> KernelDef {
+    let bv = bwd_vars(feat);
     KernelDef {
         name: "bwd",
         doc: "Backward kernel: loads beyond a segment plus its own, moved to its start and projected.".into(),
@@ -594,12 +682,12 @@ pub fn bwd() -> KernelDef {
     }
 }
 
-/// The backward kernel differentiated along the segment's coordinates (`d/dk0`, `d/dk1`).
-pub fn bwd_dk() -> KernelDef {
-    let bv = bwd_vars();
+/// The backward kernel differentiated along the segment's coordinates (`d/dk_j`).
+pub fn bwd_dk(feat: &Features) -> KernelDef {
+    let bv = bwd_vars(feat);
     let base = bwd_outputs(&bv, false);
     let mut outputs = Vec::new();
-    for j in 0..2 {
+    for j in 0..feat.coords {
         outputs.extend(base.iter().map(|e| d_dk(e, &bv.coords, j, &[&bv.end])));
     }
     KernelDef {
@@ -618,10 +706,10 @@ struct ContactVars {
     force: Vec<Var>,
 }
 
-fn contact_vars() -> ContactVars {
+fn contact_vars(feat: &Features) -> ContactVars {
     let u = var("hh_uc");
     ContactVars {
-        coords: Coords::new(),
+        coords: Coords::new(feat.coords),
         pt: Point::new(u.ex.clone(), "hh_fc"),
         u,
         force: (0..3).map(|i| var(&format!("hh_fc_force{i}"))).collect(),
@@ -629,7 +717,8 @@ fn contact_vars() -> ContactVars {
 }
 
 fn contact_group(cv: &ContactVars) -> Group {
-    let mut vars = vec![cv.coords.k[0].clone(), cv.coords.k[1].clone(), cv.u.clone()];
+    let mut vars = cv.coords.k.clone();
+    vars.push(cv.u.clone());
     vars.extend(cv.pt.f.iter().cloned());
     vars.extend(cv.force.iter().cloned());
     Group { name: "c", vars }
@@ -641,7 +730,7 @@ fn contact_outputs(cv: &ContactVars) -> Vec<Ex> {
     let p = offset(c, &cv.pt);
     let f = V3::of(&cv.force).neg();
     let mut out = Vec::new();
-    for j in 0..2 {
+    for j in 0..c.n() {
         out.push(f.dot(&v3_dk(&p, c, j, &[&cv.pt])));
     }
     out.extend(f.0.clone());
@@ -650,8 +739,8 @@ fn contact_outputs(cv: &ContactVars) -> Vec<Ex> {
 }
 
 /// The contact kernel (linear in the force).
-pub fn contact() -> KernelDef {
-    let cv = contact_vars();
+pub fn contact(feat: &Features) -> KernelDef {
+    let cv = contact_vars(feat);
     KernelDef {
         name: "contact",
         doc: "Contact kernel: the generalized force, force and moment of -F applied at u_c.".into(),
@@ -661,11 +750,11 @@ pub fn contact() -> KernelDef {
 }
 
 /// The contact kernel differentiated along the segment's coordinates.
-pub fn contact_dk() -> KernelDef {
-    let cv = contact_vars();
+pub fn contact_dk(feat: &Features) -> KernelDef {
+    let cv = contact_vars(feat);
     let base = contact_outputs(&cv);
     let mut outputs = Vec::new();
-    for j in 0..2 {
+    for j in 0..feat.coords {
         outputs.extend(base.iter().map(|e| d_dk(e, &cv.coords, j, &[&cv.pt])));
     }
     KernelDef {
@@ -676,7 +765,7 @@ pub fn contact_dk() -> KernelDef {
     }
 }
 
-/// Inputs of the placement kernel: `k0 k1 u`, the `f` family at `u`.
+/// Inputs of the placement kernel: the curvatures `k_j`, `u`, the `f` family at `u`.
 struct PlaceVars {
     coords: Coords,
     u: Var,
@@ -685,13 +774,13 @@ struct PlaceVars {
 
 /// The placement kernel: where a point of the segment is, and how it moves with the
 /// segment's coordinates. Outputs, all in the start frame: `P(u)` (3), `E(u)` row by row (9),
-/// `dP/dk0`, `dP/dk1` (3 each) and the angular generators `g_0`, `g_1` (3 each,
+/// `dP/dk_j` (3 each) and the angular generators `g_j` (3 each,
 /// `dE/dk_j E^T = [g_j]x`). The driver chains it into the centreline `r(s)` and the contact
 /// Jacobian `J(s) = dr/dq`.
-pub fn place() -> KernelDef {
+pub fn place(feat: &Features) -> KernelDef {
     let u = var("hh_up");
     let pv = PlaceVars {
-        coords: Coords::new(),
+        coords: Coords::new(feat.coords),
         pt: Point::new(u.ex.clone(), "hh_fp"),
         u,
     };
@@ -701,13 +790,14 @@ pub fn place() -> KernelDef {
     for row in frame(c, &pv.pt).0 {
         outputs.extend(row);
     }
-    for j in 0..2 {
+    for j in 0..c.n() {
         outputs.extend(v3_dk(&p, c, j, &[&pv.pt]).0);
     }
     for g in generators(c, &pv.pt) {
         outputs.extend(g.0);
     }
-    let mut vars = vec![c.k[0].clone(), c.k[1].clone(), pv.u.clone()];
+    let mut vars = c.k.clone();
+    vars.push(pv.u.clone());
     vars.extend(pv.pt.f.iter().cloned());
     KernelDef {
         name: "place",
@@ -729,13 +819,13 @@ pub fn builders(feat: &Features) -> Vec<Builder> {
         Box::new(move || fwd_acc(&f)),
         Box::new(move || fwd_dk(&f)),
         Box::new(move || fwd_jvp(&f)),
-        Box::new(bwd),
-        Box::new(bwd_dk),
-        Box::new(place),
+        Box::new(move || bwd(&f)),
+        Box::new(move || bwd_dk(&f)),
+        Box::new(move || place(&f)),
     ];
     if feat.contact {
-        k.push(Box::new(contact));
-        k.push(Box::new(contact_dk));
+        k.push(Box::new(move || contact(&f)));
+        k.push(Box::new(move || contact_dk(&f)));
     }
     k
 }

@@ -36,8 +36,8 @@ pub struct ContactUnsupported {
     pub solver: String,
 }
 
-/// A solver written for one model was asked to solve another (the generated solvers and the
-/// recursive baseline are 2-DOF only; the hand-written oracle solves both).
+/// A solver written for one model was asked to solve another (the recursive baseline is
+/// 2-DOF only; the generated solvers and the hand-written oracle solve both).
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("solver `{solver}` implements the 2-DOF Super-Helix only, not model `{model}`; use the hand-written solver (--solver handwritten)")]
 pub struct ModelUnsupported {

@@ -11,6 +11,13 @@
 //! v`, which dissipates exactly the deficit, limited to `max_damping`. What `alpha` could not
 //! take (the limit, or a prediction error of `v T` against the real displacement) stays in
 //! `E` and is dissipated in the next ticks.
+//!
+//! The reserve restarts at every contact ([`reset_reserve`](PassivityController::reset_reserve)):
+//! energy dissipated in an earlier contact (friction, the coupling's damper) would otherwise
+//! let a later contact run active until that credit is used up, which for a long combing
+//! session is joules against the millijoules of one contact. The price is conservative: a
+//! strand still holding energy from the last contact that springs back into the next one is
+//! damped as if it were active.
 
 use nalgebra::Vector3;
 
@@ -76,6 +83,13 @@ impl PassivityController {
     /// Ticks in which the port would have been active without control.
     pub fn active_ticks(&self) -> u64 {
         self.active_ticks
+    }
+
+    /// Starts the observer's sum again from zero (at a new contact, see the module
+    /// documentation), keeping the last tick's position and force so the next tick's work is
+    /// still counted; the statistics ([`min_energy`](Self::min_energy) and the others) run on.
+    pub fn reset_reserve(&mut self) {
+        self.energy = 0.0;
     }
 
     /// Observes the device at `position` (m): adds the work of the last force over the
@@ -207,6 +221,61 @@ mod tests {
             on.energy()
         );
         assert!(on.dissipated() > 0.0);
+    }
+
+    /// A damper held for `dissipative` ticks (building a reserve), then the delayed spring of
+    /// the test above for 2000 ticks, with the reserve reset between the two or not; returns
+    /// the controller and the lowest energy in the spring phase relative to its start.
+    fn damper_then_delayed_spring(reset: bool) -> (PassivityController, f64) {
+        let dt = 1e-3;
+        let w = 2.0 * std::f64::consts::PI * 5.0;
+        let mut pc = PassivityController::new(40.0, true);
+        let step = |pc: &mut PassivityController, i: usize, force: &dyn Fn(f64) -> f64| {
+            let t = i as f64 * dt;
+            let (x, v) = (0.01 * (w * t).sin(), 0.01 * w * (w * t).cos());
+            pc.observe(&Vector3::new(x, 0.0, 0.0));
+            let vel = Vector3::new(v, 0.0, 0.0);
+            let (f, a) = pc.control(&Vector3::new(force(t), 0.0, 0.0), &vel, dt);
+            pc.sent(&f, &a, &vel, dt);
+        };
+        let damper = |t: f64| -5.0 * 0.01 * w * (w * t).cos();
+        for i in 0..4000 {
+            step(&mut pc, i, &damper);
+        }
+        if reset {
+            pc.reset_reserve();
+        }
+        let e0 = pc.energy();
+        let mut lowest = f64::INFINITY;
+        let delay = 20.0 * dt;
+        let spring = |t: f64| -1000.0 * 0.01 * (w * (t - delay)).sin();
+        for i in 4000..6000 {
+            step(&mut pc, i, &spring);
+            lowest = lowest.min(pc.energy() - e0);
+        }
+        (pc, lowest)
+    }
+
+    #[test]
+    fn a_reserve_from_an_earlier_contact_does_not_mask_an_active_one() {
+        // 4 s of a 5 N s/m damper at 5 Hz, 1 cm, put in 0.99 J; the delayed spring then gives
+        // back 1.9 J in 2 s uncontrolled (the test above). Measured: without the reset the
+        // whole reserve is spent first (-0.99 J below the switch) before any damping is added;
+        // with it, -4.3e-3 J at a velocity reversal, as for a fresh controller. Bounds: half
+        // the reserve, and 1 % of the uncontrolled deficit as above (4.7x the measured).
+        let (kept, lowest_kept) = damper_then_delayed_spring(false);
+        let (reset, lowest_reset) = damper_then_delayed_spring(true);
+        println!(
+            "spring phase, lowest energy: reserve kept {lowest_kept:e} J, reset {lowest_reset:e} J; dissipated {:e} J and {:e} J",
+            kept.dissipated(),
+            reset.dissipated()
+        );
+        assert!(
+            lowest_kept < -0.5,
+            "the reserve did not mask: {lowest_kept}"
+        );
+        assert!(lowest_reset > -0.02, "reset: {lowest_reset}");
+        assert!(reset.dissipated() > 1.0, "{}", reset.dissipated());
     }
 
     #[test]

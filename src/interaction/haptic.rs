@@ -17,7 +17,8 @@
 //! horizon ([`crate::haptics::in_series`]). The device is coupled to the simulated tool, a
 //! massless proxy, through a virtual coupling ([`VirtualCoupling`], gains passive on an
 //! omega.3); a passivity observer and controller ([`PassivityController`]) dissipates any
-//! energy the sampled loop would create; the safety guard is the last step before the device.
+//! energy the sampled loop would create, its reserve starting again at each contact; the
+//! safety guard is the last step before the device.
 //! A device sample that is not finite, or that has not advanced for more than
 //! [`STALE_SAMPLE_TICKS`] ticks, renders zero through the guard (which then ramps back in).
 
@@ -197,6 +198,9 @@ pub struct HapticLoop<D: HapticDevice> {
     last_tick: Option<f64>,
     coupling: Option<VirtualCoupling>,
     passivity: PassivityController,
+    /// Whether the last tick rendered a reaction (a contact); the passivity observer's reserve
+    /// restarts when a new one begins.
+    touching: bool,
     /// Device position (m, world) of the last usable sample.
     device_world: Vector3<f64>,
     seq: u64,
@@ -251,6 +255,7 @@ impl<D: HapticDevice> HapticLoop<D> {
             last_tick: None,
             coupling: config.coupling.map(VirtualCoupling::new),
             passivity: PassivityController::new(max_damping, config.passivity),
+            touching: false,
             device_world: Vector3::zeros(),
             seq: 0,
             failures_seen: 0,
@@ -389,6 +394,11 @@ impl<D: HapticDevice> HapticLoop<D> {
             ForceLaw::Paper => contact.is_some_and(|c| c.strand == r.strand),
         });
         let reaction = reaction.filter(|_| sample_ok);
+        if reaction.is_some() && !self.touching {
+            // A new contact spends no energy dissipated in an earlier one.
+            self.passivity.reset_reserve();
+        }
+        self.touching = reaction.is_some();
         let (x_d, v_d) = (device_tool.position.coords, device_tool.velocity);
         let (felt_world, tool) = match self.coupling.as_mut() {
             Some(c) => {

@@ -212,6 +212,9 @@ pub struct SimCounters {
     pub ida_residuals: u64,
     /// Jacobian evaluations (each one dense LU factorisation), summed over strands.
     pub ida_jacobians: u64,
+    /// Time (s) the loop dropped because it fell behind: commands more than a
+    /// [`max_frame`](super::SimConfig::max_frame) ahead were integrated over `max_frame` only.
+    pub slipped: f64,
 }
 
 impl SimCounters {

@@ -57,7 +57,9 @@ pub use self::runner::{
     LockstepTiming, SimOutcome,
 };
 pub use self::schedule::{Schedule, ScheduleError, StepLog, TickLog};
-pub use self::simulation::{DynamicsFactory, SimConfig, SimError, SimLoop, StepReport};
+pub use self::simulation::{
+    DynamicsFactory, SimConfig, SimError, SimLoop, StepReport, DEFAULT_MAX_FRAME,
+};
 pub use self::stats::{Jitter, PeriodStats};
 pub use self::strokes::{comb_session, Block, CombSession, Phase, StrokeSpeeds};
 pub use self::triple_buffer::{triple_buffer, Publisher, Subscriber};

@@ -22,6 +22,7 @@ use crate::solver::solver_for;
 use crate::solver::{SolverError, SolverKind};
 use crate::statics::{FixError, StaticsError};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use rayon::prelude::*;
 use std::collections::HashMap;
 use std::time::Instant;
 
@@ -48,7 +49,16 @@ pub struct SimConfig {
     /// Start (and reset) at the static equilibrium under gravity; `false` releases the
     /// strands from their rest shape, so they fall and swing.
     pub settle: bool,
+    /// Longest simulated time one frame may cover (s, [`DEFAULT_MAX_FRAME`]). A loop that
+    /// falls behind the haptic clock drops the excess (the strands' time slips, see
+    /// [`SimCounters::slipped`](super::messages::SimCounters::slipped)) instead of integrating
+    /// it: each frame would otherwise span the time the previous one took to compute, which
+    /// grows without bound when the simulation runs below real time.
+    pub max_frame: f64,
 }
+
+/// Default [`SimConfig::max_frame`]: ten nominal 2 ms frames.
+pub const DEFAULT_MAX_FRAME: f64 = 0.02;
 
 impl Default for SimConfig {
     fn default() -> Self {
@@ -62,6 +72,7 @@ impl Default for SimConfig {
             brush_orientation: super::haptic::ToolMapping::default().brush,
             points_per_segment: 4,
             settle: true,
+            max_frame: DEFAULT_MAX_FRAME,
         }
     }
 }
@@ -83,6 +94,9 @@ pub enum SimError {
         /// Why.
         source: StaticsError,
     },
+    /// [`SimConfig::max_frame`] is not a positive, finite time.
+    #[error("max_frame = {0} s: must be finite and > 0")]
+    MaxFrame(f64),
     /// A strand could not be started.
     #[error("strand {strand}: {source}")]
     Strand {
@@ -170,6 +184,9 @@ impl SimLoop {
         published_at: f64,
     ) -> Result<Self, SimError> {
         config.wisp.validate()?;
+        if !(config.max_frame.is_finite() && config.max_frame > 0.0) {
+            return Err(SimError::MaxFrame(config.max_frame));
+        }
         let hair = config.hair;
         let mut sim = SimLoop {
             factory,
@@ -200,9 +217,15 @@ impl SimLoop {
         Ok(sim)
     }
 
-    /// Simulation time (s).
+    /// Time of the last command integrated (s, haptic clock).
     pub fn time(&self) -> f64 {
         self.time
+    }
+
+    /// The strands' own time (s): [`time`](Self::time) less the time dropped because the loop
+    /// fell behind ([`SimConfig::max_frame`]).
+    pub fn strand_time(&self) -> f64 {
+        self.time - self.frame.counters.slipped
     }
 
     /// Where this loop announces solver failures the moment they happen (for the haptic loop,
@@ -248,7 +271,8 @@ impl SimLoop {
         (cmd.seq > self.last.seq).then(|| self.step_with(&cmd, now))
     }
 
-    /// Applies `cmd`'s controls, integrates every strand to `cmd.time` and publishes the frame,
+    /// Applies `cmd`'s controls, integrates every strand up to `cmd.time` (at most
+    /// [`SimConfig::max_frame`] of it, the rest slips) and publishes the frame,
     /// stamped with `stamp()` (called just before publishing). A solver failure is announced on
     /// the [`FailureSignal`] at once (its time also read from `stamp()`), then that strand is
     /// restarted at its rest equilibrium and the failure is reported in the frame.
@@ -268,11 +292,14 @@ impl SimLoop {
             failed |= self.fix_hairstyle(stamp);
             self.frame.fix = c.fix;
         }
-        let advanced = (cmd.time - self.time).max(0.0);
+        let behind = (cmd.time - self.time).max(0.0);
+        let advanced = behind.min(self.config.max_frame);
         if advanced > 0.0 {
-            failed |= self.integrate(cmd, stamp);
-            self.time = cmd.time;
+            let t0 = self.strand_time();
+            self.frame.counters.slipped += behind - advanced;
+            failed |= self.integrate(cmd, t0, t0 + advanced, stamp);
         }
+        self.time = self.time.max(cmd.time);
         self.last = *cmd;
         self.frame.counters.frames += 1;
         self.frame.counters.sim_time += advanced;
@@ -290,12 +317,16 @@ impl SimLoop {
         }
     }
 
-    /// Advances every strand to `cmd.time` under the contact law: the brush's teeth from the
+    /// Advances every strand from `t0` to `t1` under the contact law: the brush's teeth from the
     /// previous command's tool point to this one's, against every strand near them; returns
     /// whether one failed. The reaction is the contact law's, from the contacts of every
     /// strand in the frame's end state.
-    fn integrate_contact(&mut self, cmd: &ContactCommand, stamp: &mut dyn FnMut() -> f64) -> bool {
-        let (t0, t1) = (self.time, cmd.time);
+    fn integrate_contact(
+        &mut self,
+        cmd: &ContactCommand,
+        (t0, t1): (f64, f64),
+        stamp: &mut dyn FnMut() -> f64,
+    ) -> bool {
         let x1 = cmd.tool.position.coords;
         let x0 = self.last.tool.position.coords;
         // A jump (the first command, a remapped device) is not a motion: teeth that swept the
@@ -321,23 +352,33 @@ impl SimLoop {
         };
         let params = ContactParams::for_hair(self.hair);
         let fibres = self.config.wisp.fibres;
-        let mut contacts = Vec::new();
-        for i in 0..self.strands.len() {
-            let teeth = motion
-                .as_ref()
-                .filter(|m| self.near(i, m, t0, t1, (x1 - x0).norm()))
-                .and_then(|m| self.outside_teeth(i, m, t0))
-                .map(|m| (params, m));
-            let advanced = self.strands[i].advance_teeth(t1, teeth);
-            match advanced {
-                Ok(()) => contacts.extend(self.strands[i].contacts().into_iter().map(|c| (i, c))),
-                Err(e) => {
-                    failed = true;
-                    self.fail(i, t1, e.to_string(), stamp);
-                    self.restart_strand(i, t1);
-                }
-            }
-        }
+        let teeth: Vec<_> = (0..self.strands.len())
+            .map(|i| {
+                motion
+                    .as_ref()
+                    .filter(|m| self.near(i, m, t0, t1, (x1 - x0).norm()))
+                    .and_then(|m| self.outside_teeth(i, m, t0))
+                    .map(|m| (params, m))
+            })
+            .collect();
+        // The strands are independent within a frame: each on a core of its own.
+        let advanced: Vec<_> = self
+            .strands
+            .par_iter_mut()
+            .zip(teeth)
+            .map(|(strand, teeth)| {
+                strand
+                    .advance_teeth(t1, teeth)
+                    .map(|()| strand.contacts())
+                    .map_err(|e| e.to_string())
+            })
+            .collect();
+        let (advanced, any_failed) = self.take_outcomes(advanced, t1, stamp);
+        failed |= any_failed;
+        let mut contacts: Vec<_> = advanced
+            .into_iter()
+            .flat_map(|(i, c)| c.into_iter().map(move |c| (i, c)))
+            .collect();
         let velocity = (x1 - x0) / (t1 - t0);
         self.contacts_in_series(&mut contacts, fibres, t1 - t0);
         self.frame.reaction = if failed {
@@ -469,20 +510,31 @@ impl SimLoop {
         });
     }
 
-    /// Advances every strand to `cmd.time`; returns whether one failed.
-    fn integrate(&mut self, cmd: &ContactCommand, stamp: &mut dyn FnMut() -> f64) -> bool {
+    /// Advances every strand from `t0` to `t1` (their own time) with the tool of `cmd` at
+    /// `t1`; returns whether one failed.
+    fn integrate(
+        &mut self,
+        cmd: &ContactCommand,
+        t0: f64,
+        t1: f64,
+        stamp: &mut dyn FnMut() -> f64,
+    ) -> bool {
         let mut failed = match self.config.law {
-            ForceLaw::Paper => self.integrate_paper(cmd, stamp),
-            ForceLaw::Contact => self.integrate_contact(cmd, stamp),
+            ForceLaw::Paper => self.integrate_paper(cmd, (t0, t1), stamp),
+            ForceLaw::Contact => self.integrate_contact(cmd, (t0, t1), stamp),
         };
-        failed |= self.count_work(cmd.time, stamp);
+        failed |= self.count_work(t1, stamp);
         failed
     }
 
-    /// Advances every strand to `cmd.time` under the paper's law, the tool coupled to the held
+    /// Advances every strand from `t0` to `t1` under the paper's law, the tool coupled to the held
     /// strand; returns whether one failed.
-    fn integrate_paper(&mut self, cmd: &ContactCommand, stamp: &mut dyn FnMut() -> f64) -> bool {
-        let (t0, t1) = (self.time, cmd.time);
+    fn integrate_paper(
+        &mut self,
+        cmd: &ContactCommand,
+        (t0, t1): (f64, f64),
+        stamp: &mut dyn FnMut() -> f64,
+    ) -> bool {
         let prev = self.last.contact;
         let segment = cmd.contact.map(|c| {
             let same = prev.is_some_and(|p| p.strand == c.strand);
@@ -514,36 +566,61 @@ impl SimLoop {
                 },
             )
         });
-        let mut failed = false;
         self.frame.strand_force = nalgebra::Vector3::zeros();
         self.frame.reaction = None;
         let fibres = self.config.wisp.fibres;
-        for i in 0..self.strands.len() {
-            let tool = segment.filter(|(k, _)| *k == i).map(|(_, s)| s);
-            let advanced = self.strands[i].advance(t1, tool).and_then(|()| {
-                // The reaction in the frame's state: what the hand feels at this instant.
-                let reaction = match tool {
-                    Some(_) => self.strands[i].reaction(i, fibres)?,
-                    None => None,
-                };
-                // Its local model until the next frame, taken as long as this one.
-                Ok(reaction.map(|r| self.strands[i].local_model(r, fibres, t1 - t0)))
-            });
-            match advanced {
-                Ok(reaction) => {
-                    if reaction.is_some() {
-                        self.frame.strand_force = self.strands[i].force();
-                        self.frame.reaction = reaction;
-                    }
-                }
+        // The strands are independent within a frame: each on a core of its own.
+        let advanced: Vec<_> = self
+            .strands
+            .par_iter_mut()
+            .enumerate()
+            .map(|(i, strand)| {
+                let tool = segment.filter(|(k, _)| *k == i).map(|(_, s)| s);
+                strand
+                    .advance(t1, tool)
+                    .and_then(|()| {
+                        // The reaction in the frame's state: what the hand feels at this instant.
+                        let reaction = match tool {
+                            Some(_) => strand.reaction(i, fibres)?,
+                            None => None,
+                        };
+                        // Its local model until the next frame, taken as long as this one.
+                        Ok(reaction
+                            .map(|r| (strand.force(), strand.local_model(r, fibres, t1 - t0))))
+                    })
+                    .map_err(|e| e.to_string())
+            })
+            .collect();
+        let (advanced, failed) = self.take_outcomes(advanced, t1, stamp);
+        for (force, reaction) in advanced.into_iter().filter_map(|(_, r)| r) {
+            self.frame.strand_force = force;
+            self.frame.reaction = Some(reaction);
+        }
+        failed
+    }
+
+    /// The per-strand results of a frame that ended at `t1`: each failed strand is reported
+    /// ([`fail`](Self::fail)) and restarted at rest; returns the others' results with their
+    /// strand index, and whether one failed.
+    fn take_outcomes<T>(
+        &mut self,
+        outcomes: Vec<Result<T, String>>,
+        t1: f64,
+        stamp: &mut dyn FnMut() -> f64,
+    ) -> (Vec<(usize, T)>, bool) {
+        let mut ok = Vec::new();
+        let mut failed = false;
+        for (i, outcome) in outcomes.into_iter().enumerate() {
+            match outcome {
+                Ok(r) => ok.push((i, r)),
                 Err(e) => {
                     failed = true;
-                    self.fail(i, t1, e.to_string(), stamp);
+                    self.fail(i, t1, e, stamp);
                     self.restart_strand(i, t1);
                 }
             }
         }
-        failed
+        (ok, failed)
     }
 
     /// Adds the IDA work of the frame to the counters; returns whether a counter could not be
@@ -611,7 +688,7 @@ impl SimLoop {
         self.hair = hair;
         self.models = self.config.wisp.models(hair);
         self.strands = (0..self.models.len())
-            .map(|i| self.start_strand(i, self.time, &q, None))
+            .map(|i| self.start_strand(i, self.strand_time(), &q, None))
             .collect::<Result<_, _>>()?;
         self.steps_seen = vec![[0; 3]; self.strands.len()];
         self.sampled.clear();
@@ -628,7 +705,7 @@ impl SimLoop {
         match self.rebuild(hair) {
             Ok(()) => false,
             Err(e) => {
-                self.fail(0, self.time, e.to_string(), stamp);
+                self.fail(0, self.strand_time(), e.to_string(), stamp);
                 true
             }
         }
@@ -650,7 +727,7 @@ impl SimLoop {
                 }
                 Err(e) => {
                     failed = true;
-                    self.fail(i, self.time, e.to_string(), stamp);
+                    self.fail(i, self.strand_time(), e.to_string(), stamp);
                     continue;
                 }
             };
@@ -659,7 +736,7 @@ impl SimLoop {
                 (q.to_vec(), v.to_vec())
             };
             let previous = std::mem::replace(&mut self.models[i].rest, fixed.rest);
-            match self.start_strand(i, self.time, &q, Some(&v)) {
+            match self.start_strand(i, self.strand_time(), &q, Some(&v)) {
                 Ok(s) => {
                     self.strands[i] = s;
                     self.steps_seen[i] = [0; 3];
@@ -671,7 +748,7 @@ impl SimLoop {
                 Err(e) => {
                     self.models[i].rest = previous;
                     failed = true;
-                    self.fail(i, self.time, e.to_string(), stamp);
+                    self.fail(i, self.strand_time(), e.to_string(), stamp);
                 }
             }
         }

@@ -1,7 +1,7 @@
 //! The wisp being combed: a row of identical strands, their models per hair type, their rest
 //! equilibrium, and the one place that picks the solver implementation.
 
-use crate::model::{HairType, StrandModel};
+use crate::model::{HairType, ModelKind, StrandModel};
 use crate::scene::{rest_curvature, root_frame, RestShape};
 use crate::statics::{equilibrium, StaticsError};
 use nalgebra::Vector3;
@@ -30,6 +30,9 @@ pub struct WispConfig {
     /// 70 um fibres) makes the contact follow the tooth within ~10 % while keeping the coupled
     /// system's fastest mode (mass / damping ~ 1 ms) within what IDA steps over cheaply.
     pub fibres: f64,
+    /// Which Super-Helix: the paper's 2-DOF (the default) or the 3-DOF one, whose strands can
+    /// also bend out of the wisp's plane (about their stiff minor axis, `e^2 EI`).
+    pub model: ModelKind,
     /// IDA relative tolerance.
     pub rtol: f64,
     /// IDA absolute tolerance (rad/m, rad/(m s)).
@@ -49,6 +52,7 @@ impl Default for WispConfig {
             rest_bend: 20.0,
             rotational_inertia: true,
             fibres: 1e4,
+            model: ModelKind::SuperHelix2,
             rtol: 1e-4,
             atol: 1e-4,
         }
@@ -127,7 +131,8 @@ impl WispConfig {
         if self.rotational_inertia {
             m.rho_i = hair.properties().rho_i;
         }
-        m
+        let bending = self.model.bending(m.ei, hair.row().ellipticity);
+        m.with_bending(bending)
     }
 
     /// The models of every strand, made of `hair`.

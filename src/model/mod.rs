@@ -8,4 +8,4 @@ pub mod series;
 mod strand;
 
 pub use hair_type::{FibreProperties, HairType};
-pub use strand::{Bending, ModelError, StrandModel, MAX_QUADRATURE};
+pub use strand::{Bending, ModelError, ModelKind, StrandModel, MAX_QUADRATURE};

@@ -47,6 +47,56 @@ impl Bending {
     }
 }
 
+/// Which Super-Helix, by name: what a scene, the demo and a recording choose; the
+/// [`Bending`] follows from it and the fibre's cross-section.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum ModelKind {
+    /// `super-helix-2`: twist and bend about the major axis (the paper's model).
+    #[default]
+    SuperHelix2,
+    /// `super-helix-3`: twist and both bends, `EI2 = e^2 EI` about the minor axis.
+    SuperHelix3,
+}
+
+impl ModelKind {
+    /// Both, in order.
+    pub const ALL: [ModelKind; 2] = [ModelKind::SuperHelix2, ModelKind::SuperHelix3];
+
+    /// The bending of a fibre with soft-direction stiffness `ei` (N m^2) and ellipticity `e`.
+    pub fn bending(self, ei: f64, e: f64) -> Bending {
+        match self {
+            ModelKind::SuperHelix2 => Bending::MajorAxis,
+            ModelKind::SuperHelix3 => Bending::elliptic(ei, e),
+        }
+    }
+
+    /// The name: `super-helix-2` or `super-helix-3`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelKind::SuperHelix2 => "super-helix-2",
+            ModelKind::SuperHelix3 => "super-helix-3",
+        }
+    }
+}
+
+impl std::fmt::Display for ModelKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for ModelKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        ModelKind::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                format!("unknown model {s:?}; use \"super-helix-2\" (twist and bend about the major axis, the paper's model) or \"super-helix-3\" (twist and both bends)")
+            })
+    }
+}
+
 /// Everything that defines one Super-Helix strand (see `docs/discretisation.md`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct StrandModel {

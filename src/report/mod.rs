@@ -1,9 +1,11 @@
-//! Reports: error against run time (`work-precision`) and the stability suite (`stability`).
+//! Reports: error against run time (`work-precision`), the stability suite (`stability`) and
+//! the fidelity of the 2-DOF model against the 3-DOF one (`fidelity`).
 //!
-//! Both are reachable from the command line as `hairhandle report work-precision` and
-//! `hairhandle report stability` through [`ReportCommand`] and [`run`], and from code through
-//! [`work_precision::work_precision`] and [`stability::stability`] (the tests call those in
-//! their `quick` form). Everything is in SI units: time in s, positions in m, energies in J,
+//! They are reachable from the command line as `hairhandle report work-precision`,
+//! `hairhandle report stability` and `hairhandle report fidelity` through [`ReportCommand`]
+//! and [`run`], and from code through [`work_precision::work_precision`],
+//! [`stability::stability`] and [`fidelity::fidelity`] (the tests call those in their `quick`
+//! form). Everything is in SI units: time in s, positions in m, energies in J,
 //! curvatures in rad/m.
 //!
 //! Every integration of both reports goes through [`runner`], a configuration of
@@ -13,8 +15,10 @@
 //! centreline and the energy, and the fixed-step schemes.
 //!
 //! Solvers come from [`crate::solver::solver_for_needs`]; [`crate::solver::preferred_kind`]
-//! says which kind a report uses by default, and every run records the equations' name.
+//! says which kind a report uses by default ([`runner::fastest_kind`]: the fastest kind that
+//! serves a model, for the comparisons of models), and every run records the equations' name.
 
+pub mod fidelity;
 pub mod plot;
 pub mod runner;
 pub mod scenes;
@@ -48,6 +52,30 @@ pub enum ReportCommand {
         /// Default 3, or 1 with --quick.
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..=50))]
         repeats: Option<u32>,
+        /// Also the 3-DOF model of every scene (its own reference and an IDA sweep on the
+        /// fastest equations that serve it and on the oracle) and the time to simulate 1 s at
+        /// equal error, 2-DOF against 3-DOF.
+        #[arg(long)]
+        three_dof: bool,
+    },
+    /// Fidelity of the 2-DOF assumption: the 2-DOF and 3-DOF Super-Helix of the same fibre on
+    /// scenes where bending about the minor axis matters (centreline difference over time,
+    /// run-time ratio, which solver ran each model); writes Markdown, CSV and a plot.
+    Fidelity {
+        /// Output folder (created if missing). `--out docs/fidelity` writes the committed tables.
+        #[arg(long, default_value = "out/fidelity")]
+        out: PathBuf,
+        /// Scenes to run (repeat or separate by commas): combing-in-plane,
+        /// combing-out-of-plane, hanging-stiff-plane, curly. Default: all.
+        #[arg(long, value_delimiter = ',')]
+        scene: Vec<String>,
+        /// A CI-sized run (0.1 s instead of 1 s per scene).
+        #[arg(long)]
+        quick: bool,
+        /// Timed repetitions of every run; the wall time reported is their median.
+        /// Default 3, or 1 with --quick.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=50))]
+        repeats: Option<u32>,
     },
     /// The stability suite: stiff, singular, extreme and invalid cases, each with what was
     /// checked and its outcome; writes Markdown and CSV.
@@ -74,6 +102,7 @@ pub fn run(cmd: ReportCommand) -> Result<(), Box<dyn std::error::Error>> {
             scene,
             quick,
             repeats,
+            three_dof,
         } => {
             let config = work_precision::Config {
                 scenes: scene,
@@ -82,6 +111,7 @@ pub fn run(cmd: ReportCommand) -> Result<(), Box<dyn std::error::Error>> {
                     .map(|r| r as usize)
                     .unwrap_or(if quick { 1 } else { 3 }),
                 progress: true,
+                three_dof,
             };
             let report = work_precision::work_precision(&config)?;
             let files = report.write(&out, &command_line())?;
@@ -90,6 +120,25 @@ pub fn run(cmd: ReportCommand) -> Result<(), Box<dyn std::error::Error>> {
             }
             for w in &report.warnings {
                 eprintln!("warning: {w}");
+            }
+        }
+        ReportCommand::Fidelity {
+            out,
+            scene,
+            quick,
+            repeats,
+        } => {
+            let config = fidelity::Config {
+                scenes: scene,
+                quick,
+                repeats: repeats
+                    .map(|r| r as usize)
+                    .unwrap_or(if quick { 1 } else { 3 }),
+                progress: true,
+            };
+            let report = fidelity::fidelity(&config)?;
+            for f in report.write(&out, &command_line())? {
+                println!("wrote {}", f.display());
             }
         }
         ReportCommand::Stability { out, case, quick } => {

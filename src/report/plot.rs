@@ -331,3 +331,45 @@ pub fn svg(panels: &[Panel], y_label: &str, x_label: &str) -> String {
     }
     s + "</svg>\n"
 }
+
+/// The plots written next to a report: `<stem>.svg` always, `<stem>.png` unless plotters
+/// fails (then the PNG is removed and a note says why; the SVG has the same content).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Written {
+    /// The files written.
+    pub files: Vec<std::path::PathBuf>,
+    /// The image the Markdown should show (`<stem>.png`, or `<stem>.svg` without a PNG).
+    pub image: String,
+    /// Notes for the Markdown (a PNG that could not be drawn).
+    pub notes: Vec<String>,
+}
+
+/// Writes `panels` as `<stem>.svg` and `<stem>.png` into `dir` (see [`Written`]).
+pub fn write(
+    dir: &Path,
+    stem: &str,
+    panels: &[Panel],
+    y_label: &str,
+    x_label: &str,
+) -> Result<Written, super::ReportError> {
+    let svg = dir.join(format!("{stem}.svg"));
+    super::write_file(&svg, &self::svg(panels, y_label, x_label))?;
+    let mut out = Written {
+        files: vec![svg],
+        image: format!("{stem}.png"),
+        notes: Vec::new(),
+    };
+    let png = dir.join(&out.image);
+    match self::png(&png, panels, y_label, x_label) {
+        Ok(()) => out.files.push(png),
+        Err(e) => {
+            // Do not leave a half-drawn image behind.
+            let _ = std::fs::remove_file(&png);
+            out.notes.push(format!(
+                "the PNG plot could not be drawn ({e}); the SVG has the same content"
+            ));
+            out.image = format!("{stem}.svg");
+        }
+    }
+    Ok(out)
+}

@@ -23,6 +23,27 @@ use nalgebra::Vector3;
 use std::borrow::Cow;
 use std::time::Instant;
 
+/// The kinds of equations, fastest first: the generated kernels (10 to 20 times faster than
+/// the oracle at equal steps, `docs/work-precision.md`), the hand-written plain-`f64`
+/// recursion, and the dual-number oracle, which serves every model.
+pub const FASTEST_FIRST: [SolverKind; 3] = [
+    SolverKind::Generated,
+    SolverKind::Recursive,
+    SolverKind::Handwritten,
+];
+
+/// The one choice of the fastest equations available for `model` (with a contact force if
+/// `contact`): the first kind of [`FASTEST_FIRST`] that [`solver_for_needs`] accepts. A kind
+/// that gains a model (a 3-DOF recursion or kernel set) is picked up here without a change;
+/// the oracle accepts every valid model, so an invalid one falls through to it and is
+/// refused by the run with the model's error.
+pub fn fastest_kind(model: &StrandModel, contact: bool) -> SolverKind {
+    FASTEST_FIRST
+        .into_iter()
+        .find(|&kind| solver_for_needs(model, kind, contact).is_ok())
+        .unwrap_or(SolverKind::Handwritten)
+}
+
 /// Any curvature above this (rad/m, a radius of curvature of 1 um, 45 times below a hair's
 /// radius) has no physical meaning: a run that reaches it has blown up.
 pub const BLOWUP_CURVATURE: f64 = 1e6;

@@ -23,6 +23,8 @@ pub struct Scene {
     pub description: String,
     /// The strand.
     pub model: StrandModel,
+    /// Its Table 1 fibre (for the 3-DOF model of the same strand).
+    pub hair: HairType,
     /// Initial curvatures (rad/m); rates start at 0.
     pub q0: Vec<f64>,
     /// End time (s).
@@ -60,6 +62,7 @@ pub fn scene(name: &str, quick: bool) -> Option<Scene> {
             let model = tilted_strand(10);
             Some(Scene {
                 name: "hanging",
+                hair: HairType::H1,
                 description: "H1, L = 0.1 m, N = 10, root tilted 17 deg, released straight: swings under gravity".into(),
                 q0: vec![0.0; model.dofs()],
                 model,
@@ -74,6 +77,7 @@ pub fn scene(name: &str, quick: bool) -> Option<Scene> {
             model.gamma = 2e-11;
             Some(Scene {
                 name: "curly",
+                hair: HairType::GC3,
                 description: "GC3, L = 0.1 m, N = 10, rest twist 40 and bend 200 rad/m (helix radius 4.8 mm), \
                               released in its rest shape from a vertical root: bounces under gravity"
                     .into(),
@@ -89,6 +93,7 @@ pub fn scene(name: &str, quick: bool) -> Option<Scene> {
             let duration = span(1.0, 0.1);
             Some(Scene {
                 name: "combing",
+                hair: HairType::H1,
                 description: format!(
                     "the hanging strand combed: a contact moves from s = 0.01 to 0.1 m over {duration} s with a force \
                      of up to 10 uN along +x (1.6 times the strand's weight), sin^2 in time"
@@ -105,6 +110,7 @@ pub fn scene(name: &str, quick: bool) -> Option<Scene> {
             model.root_frame = tilted_frame(17.0);
             Some(Scene {
                 name: "long",
+                hair: HairType::GA1,
                 description: "GA1, L = 0.2 m, N = 30, root tilted 17 deg, released straight".into(),
                 q0: vec![0.0; model.dofs()],
                 model,

@@ -12,13 +12,20 @@
 //!    every `G`).
 //! 3. **Fixed-step schemes** at 1 ms and 0.1 ms: symplectic Euler and linearly implicit
 //!    Euler (see [`Method`]), on the preferred equations.
+//! 4. **The 3-DOF model** of the same strand, with [`Config::three_dof`] (`EI2 = e^2 EI` of its Table 1 fibre,
+//!    [`super::fidelity::three_dof`]): its own reference (oracle, `1e-12`, `G = 4`) and an IDA
+//!    sweep with the analytic Jacobian on the fastest equations that serve it
+//!    ([`fastest_kind`]) and on the oracle, for the time to simulate 1 s at equal error
+//!    against the 2-DOF runs of item 2 ([`Report::equal_error_table`]).
 //!
 //! Each run records its wall time (median of `repeats` runs; set-up and sampling included),
 //! IDA's counters, and the distance of its centreline from the reference's (m): largest
 //! point distance at the final time, over all samples, and the RMS over all samples and points
 //! (4 points per segment plus the tip). Counters are deterministic; wall times are not.
 
+use super::fidelity::{lift_to_three, three_dof};
 use super::plot::{self, Curve, Panel};
+use super::runner::fastest_kind;
 use super::runner::{
     error_norms, integrate, Counters, ErrorNorms, Method, Outcome, OutcomeKind, RunSpec, Trajectory,
 };
@@ -40,6 +47,8 @@ pub struct Config {
     pub repeats: usize,
     /// Show a progress bar on stderr.
     pub progress: bool,
+    /// Also the 3-DOF model of every scene (item 4 of the module documentation).
+    pub three_dof: bool,
 }
 
 /// Reference tolerance (`rtol = atol`).
@@ -82,6 +91,8 @@ pub enum Family {
     Quadrature,
     /// Fixed-step schemes (against the `G = 4` reference).
     FixedStep,
+    /// The 3-DOF model of the same strand (against its own `G = 4` reference).
+    ThreeDof,
 }
 
 impl Family {
@@ -91,6 +102,7 @@ impl Family {
             Family::Solver => "solver",
             Family::Quadrature => "quadrature",
             Family::FixedStep => "fixed-step",
+            Family::ThreeDof => "3-dof",
         }
     }
 }
@@ -133,8 +145,17 @@ pub struct Row {
 }
 
 impl Row {
-    /// A label for plots and tables, e.g. `IDA handwritten analytic G4`.
+    /// A label for plots and tables, e.g. `IDA handwritten analytic G4` (`... G4 3-DOF` for
+    /// the 3-DOF model).
     pub fn variant(&self) -> String {
+        if self.family == Family::ThreeDof {
+            return format!(
+                "IDA {} {} G{} 3-DOF",
+                self.equations,
+                self.jacobian.unwrap_or("?"),
+                self.quadrature
+            );
+        }
         match self.scheme {
             "ida" => format!(
                 "IDA {} {} G{}",
@@ -174,6 +195,8 @@ pub struct ReferenceCheck {
     pub wall_s: f64,
     /// Check counters.
     pub check_counters: Option<Counters>,
+    /// Whether this is the reference of the 3-DOF model (else of the scene's 2-DOF strand).
+    pub three_dof: bool,
 }
 
 /// A scene as run.
@@ -241,22 +264,34 @@ const FASTEST_TIMED: [&str; 3] = [
     "symplectic Euler 1 ms",
 ];
 
+/// Columns of the equal-error table chosen or computed from wall times.
+const EQUAL_ERROR_TIMED: [&str; 4] = [
+    "2-DOF fastest",
+    "3-DOF fastest",
+    "3-DOF / 2-DOF",
+    "oracle 3-DOF / 2-DOF",
+];
+
 /// Whether a column of this report's tables (Markdown or CSV) holds a wall time or something
 /// derived from one (which run was fastest, how often a run was timed). Those cells differ
 /// from run to run; every other cell is deterministic (`tests/docs_current.rs` masks exactly
 /// these columns when it compares a fresh run with the committed tables).
 pub fn is_timing_column(header: &str) -> bool {
-    header.contains("(ms)")
+    header.contains("(ms")
         || matches!(header, "wall_median_s" | "wall_min_s" | "repeats")
         || FASTEST_TIMED.contains(&header)
+        || EQUAL_ERROR_TIMED.contains(&header)
 }
+
+/// The error levels (m) of the fastest-run and equal-error tables.
+pub const ERROR_LEVELS: [f64; 4] = [1e-3, 1e-5, 1e-7, 1e-9];
 
 /// Runs longer than this (s) are timed once: their timing noise is small anyway.
 pub const RETIME_BELOW_S: f64 = 20.0;
 
 /// Runs `repeats` times (only once if the first run does not finish or takes longer than
 /// [`RETIME_BELOW_S`]).
-fn timed(
+pub(crate) fn timed(
     spec: &RunSpec,
     method: Method,
     repeats: usize,
@@ -296,9 +331,13 @@ pub fn work_precision(config: &Config) -> Result<Report, ReportError> {
     let repeats = config.repeats.max(1);
     let rtols = tolerances(config.quick);
     let steps = fixed_steps(config.quick);
-    // Runs per scene: 3 references + (4 solver variants + 3 extra quadratures) x tolerances + 2 schemes x steps.
-    let per_scene =
-        3 + (4 + QUADRATURES.len() - 1) * rtols.len() * repeats + 2 * steps.len() * repeats;
+    // Runs per scene: 3 references + (4 solver variants + 3 extra quadratures) x tolerances
+    // + 2 schemes x steps; with the 3-DOF model one more reference and up to 2 solvers.
+    let three = usize::from(config.three_dof);
+    let per_scene = 3
+        + three
+        + (4 + 2 * three + QUADRATURES.len() - 1) * rtols.len() * repeats
+        + 2 * steps.len() * repeats;
     let bar = progress_bar((per_scene * list.len()) as u64, config.progress);
     let mut report = Report {
         quick: config.quick,
@@ -310,6 +349,9 @@ pub fn work_precision(config: &Config) -> Result<Report, ReportError> {
     };
     for scene in &list {
         run_scene(scene, repeats, &rtols, &steps, &bar, &mut report)?;
+        if config.three_dof {
+            run_three_dof(scene, repeats, &rtols, &bar, &mut report)?;
+        }
     }
     bar.finish_and_clear();
     Ok(report)
@@ -369,6 +411,7 @@ fn run_scene(
         counters: reference4.counters,
         wall_s: reference4.wall_s,
         check_counters: Some(check.counters),
+        three_dof: false,
     });
     let reference8 = reference(scene, HIGH_QUADRATURE, REFERENCE_RTOL, bar)?;
     report.references.push(ReferenceCheck {
@@ -380,6 +423,7 @@ fn run_scene(
         counters: reference8.counters,
         wall_s: reference8.wall_s,
         check_counters: None,
+        three_dof: false,
     });
     let ref4_label = format!("G{g4} rtol {REFERENCE_RTOL:e}");
     let ref8_label = format!("G{HIGH_QUADRATURE} rtol {REFERENCE_RTOL:e}");
@@ -549,6 +593,72 @@ fn run_scene(
     Ok(())
 }
 
+/// The 3-DOF model of `scene`'s strand: its own reference and the IDA sweep of item 4.
+fn run_three_dof(
+    scene: &Scene,
+    repeats: usize,
+    rtols: &[f64],
+    bar: &indicatif::ProgressBar,
+    report: &mut Report,
+) -> Result<(), ReportError> {
+    let (contact, g4) = (scene.contact.is_some(), scene.model.quadrature);
+    // The 3-DOF model of the same strand against its own reference.
+    let scene3 = Scene {
+        model: three_dof(&scene.model, scene.hair),
+        q0: lift_to_three(&scene.q0),
+        ..scene.clone()
+    };
+    let reference3 = reference(&scene3, g4, REFERENCE_RTOL, bar)?;
+    report.references.push(ReferenceCheck {
+        scene: scene.name.into(),
+        quadrature: g4,
+        rtol: REFERENCE_RTOL,
+        check_rtol: None,
+        difference: None,
+        counters: reference3.counters,
+        wall_s: reference3.wall_s,
+        check_counters: None,
+        three_dof: true,
+    });
+    let ref3_label = format!("3-DOF G{g4} rtol {REFERENCE_RTOL:e}");
+    let fastest3 = fastest_kind(&scene3.model, contact);
+    let kinds3 = if fastest3 == SolverKind::Handwritten {
+        vec![fastest3]
+    } else {
+        vec![fastest3, SolverKind::Handwritten]
+    };
+    bar.inc(((2 - kinds3.len()) * rtols.len() * repeats) as u64);
+    for equations in kinds3 {
+        for &rtol in rtols {
+            bar.set_message(format!(
+                "{}: IDA {equations} 3-DOF rtol {rtol:e}",
+                scene.name
+            ));
+            let s = spec(&scene3, g4, equations);
+            let (traj, walls, det) = timed(&s, ida(rtol, true), repeats, bar);
+            report.rows.push(Row {
+                scene: scene.name.into(),
+                family: Family::ThreeDof,
+                scheme: "ida",
+                equations,
+                jacobian: Some("analytic"),
+                quadrature: g4,
+                rtol: Some(rtol),
+                h: None,
+                wall_median_s: median(&walls),
+                wall_min_s: walls.iter().copied().fold(f64::INFINITY, f64::min),
+                repeats: walls.len(),
+                counters: traj.counters,
+                deterministic: det,
+                errors: error_norms(&traj, &reference3),
+                reference: ref3_label.clone(),
+                outcome: traj.outcome.clone(),
+            });
+        }
+    }
+    Ok(())
+}
+
 impl Report {
     /// The rows of one scene and family.
     pub fn rows_of(&self, scene: &str, family: Family) -> Vec<&Row> {
@@ -636,7 +746,12 @@ impl Report {
         for r in &self.references {
             t.push(vec![
                 r.scene.clone(),
-                format!("G{} rtol {:e}", r.quadrature, r.rtol),
+                format!(
+                    "{}G{} rtol {:e}",
+                    if r.three_dof { "3-DOF " } else { "" },
+                    r.quadrature,
+                    r.rtol
+                ),
                 r.counters.steps.to_string(),
                 r.counters.residual_evals.to_string(),
                 ms(r.wall_s),
@@ -764,10 +879,10 @@ impl Report {
             symplectic,
         ]);
         for s in &self.scenes {
-            for level in [1e-3, 1e-5, 1e-7, 1e-9] {
+            for level in ERROR_LEVELS {
                 let ok = |r: &&Row| {
                     r.errors.is_some_and(|e| e.series_max <= level)
-                        && r.family != Family::Quadrature
+                        && !matches!(r.family, Family::Quadrature | Family::ThreeDof)
                 };
                 let rows: Vec<&Row> = self
                     .rows
@@ -831,6 +946,83 @@ impl Report {
         t
     }
 
+    /// For each scene and error level, the wall time per simulated second of the fastest 2-DOF
+    /// IDA run (`G = 4`, any equations and Jacobian) and of the fastest 3-DOF run whose
+    /// time-series error against its own model's reference is at most the level; then the same
+    /// on the oracle with the analytic Jacobian for both models (like with like).
+    pub fn equal_error_table(&self) -> Table {
+        let [f2, f3, ratio, oracle_ratio] = EQUAL_ERROR_TIMED;
+        let mut t = Table::new(&[
+            "scene",
+            "series error <= (m)",
+            f2,
+            "2-DOF (ms per s)",
+            f3,
+            "3-DOF (ms per s)",
+            ratio,
+            "oracle 2-DOF (ms per s)",
+            "oracle 3-DOF (ms per s)",
+            oracle_ratio,
+        ]);
+        for s in &self.scenes {
+            for level in ERROR_LEVELS {
+                let best = |family: Family, oracle: bool| {
+                    self.rows
+                        .iter()
+                        .filter(|r| {
+                            r.scene == s.name
+                                && r.family == family
+                                && r.errors.is_some_and(|e| e.series_max <= level)
+                                && (!oracle
+                                    || (r.equations == SolverKind::Handwritten
+                                        && r.jacobian == Some("analytic")))
+                        })
+                        .min_by(|a, b| a.wall_median_s.total_cmp(&b.wall_median_s))
+                };
+                let (two, three) = (best(Family::Solver, false), best(Family::ThreeDof, false));
+                let (oracle2, oracle3) = (best(Family::Solver, true), best(Family::ThreeDof, true));
+                let label = |r: Option<&Row>| match r {
+                    Some(r) => format!("{} rtol {:.0e}", r.variant(), r.rtol.unwrap_or(f64::NAN)),
+                    None => "none".into(),
+                };
+                let per_second = |r: Option<&Row>| match r {
+                    Some(r) => ms(r.wall_median_s / s.duration),
+                    None => "-".into(),
+                };
+                let quotient = |a: Option<&Row>, b: Option<&Row>| match (a, b) {
+                    (Some(a), Some(b)) => format!("{:.1}", b.wall_median_s / a.wall_median_s),
+                    _ => "-".into(),
+                };
+                t.push(vec![
+                    s.name.clone(),
+                    format!("{level:.0e}"),
+                    label(two),
+                    per_second(two),
+                    label(three),
+                    per_second(three),
+                    quotient(two, three),
+                    per_second(oracle2),
+                    per_second(oracle3),
+                    quotient(oracle2, oracle3),
+                ]);
+            }
+        }
+        t
+    }
+
+    /// The section of [`Report::equal_error_table`], with what it measures.
+    fn equal_error_section(&self) -> String {
+        let mut md = String::from(
+            "\n## Time to simulate 1 s at equal error: 2-DOF against 3-DOF\n\n\
+               The 3-DOF model of the same strand (`EI2 = e^2 EI`), each model against its own reference \
+               (G4, rtol 1e-12, oracle). Wall time per simulated second (`long` runs 0.2 s: its times are \
+               scaled by 5) of the fastest IDA run at G4 whose time-series error is at most the level, and \
+               the same on the dual-number oracle with the analytic Jacobian for both models.\n\n",
+        );
+        md += &self.equal_error_table().markdown();
+        md
+    }
+
     /// The Markdown report.
     pub fn markdown(&self, command: &str) -> String {
         let mut md = String::from("# Work-precision report\n\n");
@@ -863,6 +1055,9 @@ impl Report {
         md += &self.reference_table().markdown();
         md += "\n## Fastest run per error level\n\n";
         md += &self.fastest_table().markdown();
+        if self.rows.iter().any(|r| r.family == Family::ThreeDof) {
+            md += &self.equal_error_section();
+        }
         for s in &self.scenes {
             md += &format!("\n## Scene `{}`\n", s.name);
             let (errors, walls) = self.sweep_tables(&s.name);
@@ -876,6 +1071,7 @@ impl Report {
                 (Family::Solver, "IDA: generated vs hand-written, analytic vs difference-quotient Jacobian (against the G4 reference)"),
                 (Family::Quadrature, "IDA: quadrature order (against the G8 reference)"),
                 (Family::FixedStep, "Fixed-step schemes (against the G4 reference)"),
+                (Family::ThreeDof, "IDA: the 3-DOF model of the same strand (against its own G4 reference)"),
             ] {
                 let rows = self.rows_of(&s.name, family);
                 if !rows.is_empty() {
@@ -943,29 +1139,15 @@ impl Report {
         let csv = dir.join("work_precision.csv");
         write_file(&csv, &self.csv().csv())?;
         files.push(csv);
-        let panels = self.panels();
-        let mut notes = Vec::new();
-        let svg = dir.join("work_precision.svg");
-        write_file(
-            &svg,
-            &plot::svg(&panels, "time-series error (m)", "wall time (s)"),
+        let plots = plot::write(
+            dir,
+            "work_precision",
+            &self.panels(),
+            "time-series error (m)",
+            "wall time (s)",
         )?;
-        files.push(svg);
-        let png = dir.join("work_precision.png");
-        let image = match plot::png(&png, &panels, "time-series error (m)", "wall time (s)") {
-            Ok(()) => {
-                files.push(png);
-                "work_precision.png"
-            }
-            Err(e) => {
-                // Do not leave a half-drawn image behind.
-                let _ = std::fs::remove_file(&png);
-                notes.push(format!(
-                    "the PNG plot could not be drawn ({e}); the SVG has the same content"
-                ));
-                "work_precision.svg"
-            }
-        };
+        files.extend(plots.files);
+        let (image, notes) = (plots.image, plots.notes);
         let mut md = self.markdown(command);
         md += &format!(
             "\n## Plot\n\n![error against wall time]({image})\n\n(also `work_precision.svg`)\n"

@@ -709,13 +709,9 @@ impl Checker<'_> {
         }
         let bending_3 = match &s.model {
             None => false,
-            Some(m) => match m.get_ref().as_str() {
-                "super-helix-2" => false,
-                "super-helix-3" => true,
-                other => {
-                    let why = format!("unknown model {other:?}; use \"super-helix-2\" (twist and bend about the major axis, the paper's model) or \"super-helix-3\" (twist and both bends)");
-                    return Err(self.err(m, field("model"), why));
-                }
+            Some(m) => match m.get_ref().parse::<crate::model::ModelKind>() {
+                Ok(kind) => kind == crate::model::ModelKind::SuperHelix3,
+                Err(why) => return Err(self.err(m, field("model"), why)),
             },
         };
         let row = hair.row();

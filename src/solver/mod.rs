@@ -2,7 +2,8 @@
 //! reference, behind the one [`StrandDynamics`] trait.
 //!
 //! Only per-segment kernels are generated (`generated/kernels_*.rs`, one set per
-//! [`KernelKey`]: quadrature and the in-segment terms drag, rotational inertia and contact).
+//! [`SetKey`]: the model, 2 or 3 coordinates per segment, and its [`KernelKey`], quadrature
+//! and the in-segment terms drag, rotational inertia and contact).
 //! The recursion over segments (`recursion.rs`) is plain Rust and serves every segment count,
 //! any lengths, and the run-time terms gravity, rest curvature and damping.
 //!
@@ -20,7 +21,7 @@ pub use spec::FwdLayout;
 
 use crate::dynamics::{Handwritten, ModelUnsupported, Recursive, StrandDynamics};
 use crate::model::{ModelError, StrandModel};
-use spec::{KernelKey, Lengths, SolverSpec, Terms};
+use spec::{KernelKey, Lengths, Model, SetKey, SolverSpec, Terms};
 use std::fmt;
 use std::str::FromStr;
 
@@ -31,12 +32,16 @@ include!(concat!(env!("OUT_DIR"), "/kernel_sets.rs"));
 /// A type that carries one generated kernel set (emitted as `Set` in each kernel file); the
 /// recursion is generic over it, so each set gets its own compiled copy with constant widths.
 pub trait Kernels: 'static {
+    /// The strand model the set is derived for (the 2-DOF files, which predate the 3-DOF
+    /// model, take this default; the 3-DOF ones state it).
+    const MODEL: Model = Model::SuperHelix2;
     /// The set.
     const SET: KernelSet;
 }
 
 /// A kernel set compiled into the crate and the constructor of its recursion.
 struct Compiled {
+    model: Model,
     set: &'static KernelSet,
     make: fn(SolverSpec, StrandModel) -> Box<dyn StrandDynamics>,
 }
@@ -137,7 +142,8 @@ pub enum SolverError {
     /// The model is invalid.
     #[error(transparent)]
     Model(#[from] ModelError),
-    /// The solver kind does not implement the model (2-DOF-only solvers and a 3-DOF model).
+    /// The solver kind does not implement the model (the 2-DOF-only recursive baseline and a
+    /// 3-DOF model).
     #[error(transparent)]
     Unsupported(#[from] ModelUnsupported),
     /// No compiled kernel set covers the model's quadrature and terms.
@@ -156,11 +162,13 @@ pub enum SolverError {
     },
     /// A kernel set asked for by name does not fit the model.
     #[error(
-        "kernel set {set} does not serve a model with {quadrature} Gauss points and terms {needs}"
+        "kernel set {set} does not serve a {model} model with {quadrature} Gauss points and terms {needs}"
     )]
     Mismatch {
         /// The kernel set.
         set: String,
+        /// The model's name ([`crate::model::Bending::name`]).
+        model: &'static str,
         /// The model's quadrature.
         quadrature: usize,
         /// The terms the model needs.
@@ -168,9 +176,37 @@ pub enum SolverError {
     },
 }
 
-/// Every kernel set compiled into the crate.
+/// Every kernel set compiled into the crate (both models).
 pub fn kernel_sets() -> Vec<&'static KernelSet> {
     COMPILED.iter().map(|c| c.set).collect()
+}
+
+/// The compiled kernel sets of `model`.
+pub fn kernel_sets_of(model: Model) -> Vec<&'static KernelSet> {
+    COMPILED
+        .iter()
+        .filter(|c| c.model == model)
+        .map(|c| c.set)
+        .collect()
+}
+
+/// The registry entry of a compiled set (the same static, not merely an equal key: the
+/// two models' sets share their [`KernelKey`]s).
+fn compiled(set: &KernelSet) -> Option<&'static Compiled> {
+    COMPILED.iter().find(|c| std::ptr::eq(c.set, set))
+}
+
+/// The full key (model and kernel key) of a compiled set, e.g. for its name.
+pub fn set_key(set: &KernelSet) -> SetKey {
+    SetKey {
+        model: compiled(set).map_or(Model::SuperHelix2, |c| c.model),
+        kernels: set.key,
+    }
+}
+
+/// The kernel-set model of a strand model: its coordinates per segment.
+fn model_of(model: &StrandModel) -> Option<Model> {
+    Model::with_coords(model.coords_per_segment())
 }
 
 /// The terms `model` uses; `contact` adds the contact term.
@@ -196,13 +232,12 @@ pub fn find_kernels(model: &StrandModel, needs: Terms) -> Option<&'static Kernel
     find_compiled(model, needs).map(|c| c.set)
 }
 
-/// The registry entry of [`find_kernels`]. Every compiled kernel set is of the 2-DOF model.
+/// The registry entry of [`find_kernels`]: a set of the model's coordinates per segment.
 fn find_compiled(model: &StrandModel, needs: Terms) -> Option<&'static Compiled> {
-    if model.coords_per_segment() != 2 {
-        return None;
-    }
+    let wanted = model_of(model)?;
     COMPILED
         .iter()
+        .filter(|c| c.model == wanted)
         .filter(|c| c.set.key.quadrature == model.quadrature && c.set.key.covers(&needs))
         .min_by_key(|c| (c.set.key.terms().count(), c.set.key))
 }
@@ -239,7 +274,6 @@ pub fn solver_for_needs(
     match kind {
         SolverKind::Handwritten => Ok(Box::new(Handwritten::new(model.clone()))),
         SolverKind::Recursive => Ok(Box::new(Recursive::new(model.clone())?)),
-        SolverKind::Generated if model.coords_per_segment() != 2 => Err(generated_2dof(model)),
         SolverKind::Generated => {
             let needs = required_terms(model, contact);
             match find_compiled(model, needs) {
@@ -258,17 +292,18 @@ pub fn generated_with(
     contact: bool,
 ) -> Result<Box<dyn StrandDynamics>, SolverError> {
     model.validate()?;
-    if model.coords_per_segment() != 2 {
-        return Err(generated_2dof(model));
-    }
     let needs = required_terms(model, contact);
-    let compiled = COMPILED.iter().find(|c| c.set.key == set.key);
-    match compiled {
-        Some(c) if set.key.quadrature == model.quadrature && set.key.covers(&needs) => {
+    match compiled(set) {
+        Some(c)
+            if model_of(model) == Some(c.model)
+                && set.key.quadrature == model.quadrature
+                && set.key.covers(&needs) =>
+        {
             Ok(recursion_over(c, model, needs))
         }
         _ => Err(SolverError::Mismatch {
-            set: set.key.name(),
+            set: set_key(set).name(),
+            model: model.bending.name(),
             quadrature: model.quadrature,
             needs: needs.label(),
         }),
@@ -303,17 +338,12 @@ fn recursion_over(
     (compiled.make)(spec, model.clone())
 }
 
-/// The generated solvers' refusal of a model other than the 2-DOF one.
-fn generated_2dof(model: &StrandModel) -> SolverError {
-    SolverError::Unsupported(ModelUnsupported {
-        solver: "generated".into(),
-        model: model.bending.name(),
-    })
-}
-
 fn not_generated(model: &StrandModel, needs: Terms) -> SolverError {
-    let wanted = KernelKey::for_terms(model.quadrature, &needs);
-    let available: Vec<String> = COMPILED.iter().map(|c| c.set.key.name()).collect();
+    let wanted = SetKey {
+        model: model_of(model).unwrap_or_default(),
+        kernels: KernelKey::for_terms(model.quadrature, &needs),
+    };
+    let available: Vec<String> = COMPILED.iter().map(|c| set_key(c.set).name()).collect();
     SolverError::NotGenerated {
         wanted: wanted.name(),
         needs: needs.label(),

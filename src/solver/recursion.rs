@@ -4,8 +4,9 @@
 //! each segment's start state (velocity, angular velocity, acceleration with gravity folded
 //! in, angular acceleration, and the contact force) to its end and collects the segment's own
 //! loads; a backward pass accumulates the force and moment beyond each segment and projects
-//! them on its two coordinates (`docs/discretisation.md`). The Jacobian propagates 4 tangents
-//! per segment (O(N^2)), the mass matrix 2 unit accelerations per segment.
+//! them on its `C` coordinates (`docs/discretisation.md`; `C = 2` for the 2-DOF model, 3 for
+//! the 3-DOF one, a constant of the kernel set). The Jacobian propagates `2C` tangents per
+//! segment (O(N^2)), the mass matrix `C` unit accelerations per segment.
 //!
 //! Gravity, rest curvature, damping, lengths and N are run-time data here; the kernels carry
 //! what changes the derived equations (quadrature, drag, rotational inertia, contact). Scratch
@@ -22,18 +23,32 @@ use std::marker::PhantomData;
 
 /// `f_0 .. f_9` at a point.
 const NF: usize = 10;
+/// Most coordinates per segment (the 3-DOF model).
+const C_MAX: usize = 3;
+/// Most tangent directions seeded per segment (`2C`).
+const DIRS_MAX: usize = 2 * C_MAX;
+/// Largest own load of a segment: generalized forces (`C`), force and moment.
+const OWN_MAX: usize = C_MAX + 6;
 /// Largest forward state (with the contact force).
 const S_MAX: usize = 15;
-/// Largest forward output: own loads (8) and the end state.
-const NO_MAX: usize = 8 + S_MAX;
-/// Backward input: `k0 k1 l`, end `f` family, force and moment beyond the end (end frame),
-/// the segment's own loads.
-const NB: usize = 3 + NF + 6 + 8;
-/// Contact input: `k0 k1 u_c`, `f` family at `u_c`, contact force in the start frame.
-const NC: usize = 3 + NF + 3;
-/// Placement input `k0 k1 u` and `f` family; output `P`, `E` (rows), `dP/dk0`, `dP/dk1`, `g_0`, `g_1`.
-const NX: usize = 3 + NF;
-const NPL: usize = 24;
+/// Largest forward output: own loads and the end state.
+const NO_MAX: usize = OWN_MAX + S_MAX;
+/// Largest backward input: curvatures, `l`, end `f` family, force and moment beyond the end
+/// (end frame), the segment's own loads.
+const NB_MAX: usize = C_MAX + 1 + NF + 6 + OWN_MAX;
+/// Largest contact input: curvatures, `u_c`, `f` family at `u_c`, contact force in the
+/// start frame.
+const NC_MAX: usize = C_MAX + 1 + NF + 3;
+/// Largest placement input (curvatures, `u`, `f` family) and output (`P`, `E` by rows, then
+/// `dP/dk_j` and `g_j` for each coordinate).
+const NX_MAX: usize = C_MAX + 1 + NF;
+const NPL_MAX: usize = 12 + 6 * C_MAX;
+
+/// `|w|^2` of a segment's curvatures (for two, exactly `k0 k0 + k1 k1`).
+#[inline]
+fn norm2(k: &[f64]) -> f64 {
+    k.iter().fold(0.0, |a, x| a + x * x)
+}
 
 /// The widths and offsets of a kernel set's forward input, as the generator emitted them.
 #[derive(Clone, Copy, Debug)]
@@ -99,16 +114,16 @@ pub(crate) struct Recursion<K: Kernels> {
 struct Work {
     /// Forward inputs per segment (the last primal pass), `N x NP`.
     p: Vec<f64>,
-    /// Own loads per segment.
-    own: Vec<[f64; 8]>,
+    /// Own loads per segment (the first `C + 6` entries).
+    own: Vec<[f64; OWN_MAX]>,
     /// Force and moment beyond each segment's end, in its end frame.
     fm: Vec<[f64; 6]>,
-    /// Tangents of the own loads, 4 directions.
-    own_t: Vec<[[f64; 8]; 4]>,
+    /// Tangents of the own loads, `2C` directions.
+    own_t: Vec<[[f64; OWN_MAX]; DIRS_MAX]>,
     /// One forward input (mass matrix columns).
     p1: Vec<f64>,
-    /// Per-segment scratch of the kinematics (`J(s)`, centreline).
-    moves: Vec<[Vector3<f64>; 4]>,
+    /// Per-segment scratch of the kinematics (`J(s)`): `dP/dk_j`, then `g_j` (world).
+    moves: Vec<[Vector3<f64>; DIRS_MAX]>,
     ends: Vec<Vector3<f64>>,
     /// Residual-sized scratch (Jacobian, forces).
     res: Vec<f64>,
@@ -124,6 +139,15 @@ pub(crate) fn make<K: Kernels>(spec: SolverSpec, model: StrandModel) -> Box<dyn 
 impl<K: Kernels> Recursion<K> {
     /// The layout of `K`'s kernel inputs and outputs.
     const LAY: Layout = Layout::of(&K::SET);
+    /// Coordinates per segment.
+    const C: usize = K::MODEL.coords();
+    /// A segment's own loads: `C` generalized forces, force, moment.
+    const OWN: usize = Self::C + 6;
+    /// Backward, contact and placement inputs, placement output.
+    const NB: usize = Self::C + 1 + NF + 6 + Self::OWN;
+    const NC: usize = Self::C + 1 + NF + 3;
+    const NX: usize = Self::C + 1 + NF;
+    const NPL: usize = 12 + 6 * Self::C;
 
     /// The solver of `model` over `K` for `spec` (from [`super::generated_with`], which
     /// checked that the set has the model's quadrature and covers the model's terms).
@@ -132,7 +156,8 @@ impl<K: Kernels> Recursion<K> {
         debug_assert_eq!(model.quadrature, set.key.quadrature);
         let lay = Self::LAY;
         let n = model.segments();
-        let d = 2 * n;
+        debug_assert_eq!(model.coords_per_segment(), Self::C);
+        let d = Self::C * n;
         let terms = spec.terms;
         let (xi, om) = gauss_legendre(lay.g);
         let mut nodes = Vec::with_capacity(n * lay.g * lay.nw);
@@ -149,9 +174,11 @@ impl<K: Kernels> Recursion<K> {
                 }
             }
         }
-        let damp = terms
-            .damping
-            .then(|| (0..d).map(|i| model.gamma * model.lengths[i / 2]).collect());
+        let damp = terms.damping.then(|| {
+            (0..d)
+                .map(|i| model.gamma * model.lengths[i / Self::C])
+                .collect()
+        });
         let rest = terms.rest.then(|| model.rest.clone());
         let f = &model.root_frame;
         let root_t = [
@@ -168,11 +195,11 @@ impl<K: Kernels> Recursion<K> {
         }
         let w = Work {
             p: vec![0.0; n * lay.np],
-            own: vec![[0.0; 8]; n],
+            own: vec![[0.0; OWN_MAX]; n],
             fm: vec![[0.0; 6]; n],
-            own_t: vec![[[0.0; 8]; 4]; n],
+            own_t: vec![[[0.0; OWN_MAX]; DIRS_MAX]; n],
             p1: vec![0.0; lay.np],
-            moves: vec![[Vector3::zeros(); 4]; n],
+            moves: vec![[Vector3::zeros(); DIRS_MAX]; n],
             ends: vec![Vector3::zeros(); n],
             res: vec![0.0; 2 * d],
             y: vec![0.0; 2 * d],
@@ -229,19 +256,18 @@ impl<K: Kernels> Recursion<K> {
         }
         let w = &mut self.w;
         let node_len = lay.g * lay.nw;
+        let (c, own) = (Self::C, Self::OWN);
         for seg in 0..self.n {
             let p = &mut w.p[seg * lay.np..(seg + 1) * lay.np];
-            let (k0, k1) = (q[2 * seg], q[2 * seg + 1]);
-            p[0] = k0;
-            p[1] = k1;
-            p[2] = v[2 * seg];
-            p[3] = v[2 * seg + 1];
-            p[4] = vp[2 * seg];
-            p[5] = vp[2 * seg + 1];
+            let coords = c * seg..c * (seg + 1);
+            let k = &q[coords.clone()];
+            p[..c].copy_from_slice(k);
+            p[c..2 * c].copy_from_slice(&v[coords.clone()]);
+            p[2 * c..3 * c].copy_from_slice(&vp[coords]);
             p[lay.p_s..lay.p_s + lay.s].copy_from_slice(&st[..lay.s]);
             let l = self.model.lengths[seg];
             p[lay.p_l] = l;
-            let x = k0 * k0 + k1 * k1;
+            let x = norm2(k);
             let nodes = &self.nodes[seg * node_len..(seg + 1) * node_len];
             p[lay.p_nd..lay.p_nd + node_len].copy_from_slice(nodes);
             for k in 0..lay.g {
@@ -252,36 +278,40 @@ impl<K: Kernels> Recursion<K> {
             p[lay.p_fl..lay.p_fl + NF].copy_from_slice(&ffamily::<NF>(x * (l * l)));
             let mut o = [0.0; NO_MAX];
             (K::SET.fwd)(p, &mut o[..lay.no]);
-            w.own[seg].copy_from_slice(&o[..8]);
+            w.own[seg][..own].copy_from_slice(&o[..own]);
             if let Some((cs, u, _, ck)) = hit {
                 if cs == seg {
-                    let mut co = [0.0; 8];
-                    (ck.eval)(&contact_input(k0, k1, u, &st[12..15]), &mut co);
-                    for (a, b) in w.own[seg].iter_mut().zip(co) {
+                    let mut co = [0.0; OWN_MAX];
+                    (ck.eval)(
+                        &contact_input(&p[..c], u, &st[12..15])[..Self::NC],
+                        &mut co[..own],
+                    );
+                    for (a, b) in w.own[seg][..own].iter_mut().zip(co) {
                         *a += b;
                     }
                 }
             }
-            st[..lay.s].copy_from_slice(&o[8..lay.no]);
+            st[..lay.s].copy_from_slice(&o[own..lay.no]);
         }
     }
 
     /// Backward pass: generalized forces into `res[D..]`, and the force and moment beyond
     /// every segment into the scratch.
     fn backward(&mut self, q: &[f64], v: &[f64], res: &mut [f64]) {
+        let (c, own) = (Self::C, Self::OWN);
         let mut fm = [0.0; 6];
         for seg in (0..self.n).rev() {
             self.w.fm[seg] = fm;
-            let mut o = [0.0; 8];
+            let mut o = [0.0; OWN_MAX];
             (K::SET.bwd)(
-                &bwd_input(self.p(seg), &Self::LAY, &fm, &self.w.own[seg]),
-                &mut o,
+                &self.bwd_input(self.p(seg), &fm, &self.w.own[seg])[..Self::NB],
+                &mut o[..own],
             );
-            for (j, oj) in o[..2].iter().enumerate() {
-                let i = 2 * seg + j;
+            for (j, oj) in o[..c].iter().enumerate() {
+                let i = c * seg + j;
                 res[self.d + i] = self.internal(i, q, v) + oj;
             }
-            fm.copy_from_slice(&o[2..8]);
+            fm.copy_from_slice(&o[c..own]);
         }
     }
 
@@ -291,21 +321,40 @@ impl<K: Kernels> Recursion<K> {
         &self.w.p[seg * Self::LAY.np..(seg + 1) * Self::LAY.np]
     }
 
-    /// The placement kernel at local arclength `u` of a segment with curvatures `(k0, k1)`.
+    /// The placement kernel at local arclength `u` of a segment with curvatures `k`.
     #[inline]
-    fn placement(&self, k0: f64, k1: f64, u: f64) -> [f64; NPL] {
-        let mut x = [0.0; NX];
-        x[0] = k0;
-        x[1] = k1;
-        x[2] = u;
-        x[3..].copy_from_slice(&ffamily::<NF>((k0 * k0 + k1 * k1) * (u * u)));
-        let mut o = [0.0; NPL];
-        (K::SET.place)(&x, &mut o);
+    fn placement(&self, k: &[f64], u: f64) -> [f64; NPL_MAX] {
+        let c = Self::C;
+        let mut x = [0.0; NX_MAX];
+        x[..c].copy_from_slice(k);
+        x[c] = u;
+        x[c + 1..Self::NX].copy_from_slice(&ffamily::<NF>(norm2(k) * (u * u)));
+        let mut o = [0.0; NPL_MAX];
+        (K::SET.place)(&x[..Self::NX], &mut o[..Self::NPL]);
         o
     }
 
-    /// Tangents of the forward pass seeded at segment `seed` (4 directions: d/dk0, d/dk1,
-    /// d/dv0 + cj d/dv0', d/dv1 + cj d/dv1'), into `own_t[seed..]`.
+    /// The curvatures of segment `seg` in `q`.
+    #[inline]
+    fn curvatures(q: &[f64], seg: usize) -> &[f64] {
+        &q[Self::C * seg..Self::C * (seg + 1)]
+    }
+
+    /// The backward kernel's input for a segment (the first [`Self::NB`] entries).
+    #[inline]
+    fn bwd_input(&self, p: &[f64], fm: &[f64; 6], own: &[f64; OWN_MAX]) -> [f64; NB_MAX] {
+        let (c, lay) = (Self::C, Self::LAY);
+        let mut b = [0.0; NB_MAX];
+        b[..c].copy_from_slice(&p[..c]);
+        b[c] = p[lay.p_l];
+        b[c + 1..c + 1 + NF].copy_from_slice(&p[lay.p_fl..lay.p_fl + NF]);
+        b[c + 1 + NF..c + 7 + NF].copy_from_slice(fm);
+        b[c + 7 + NF..Self::NB].copy_from_slice(&own[..Self::OWN]);
+        b
+    }
+
+    /// Tangents of the forward pass seeded at segment `seed` (`2C` directions: `d/dk_j`,
+    /// then `d/dv_j + cj d/dv_j'`), into `own_t[seed..]`.
     fn forward_tangents(
         &mut self,
         seed: usize,
@@ -313,91 +362,79 @@ impl<K: Kernels> Recursion<K> {
         hit: Option<(usize, f64, [f64; 3], ContactKernels)>,
     ) {
         let lay = Self::LAY;
-        let (s, no) = (lay.s, lay.no);
-        let mut od = [0.0; 4 * NO_MAX];
+        let (s, no, c, own) = (lay.s, lay.no, Self::C, Self::OWN);
+        let dirs = 2 * c;
+        let mut od = [0.0; DIRS_MAX * NO_MAX];
         let p = &self.w.p[seed * lay.np..(seed + 1) * lay.np];
-        (K::SET.fwd_dk)(p, cj, &mut od[..4 * no]);
-        let mut st_t = [0.0; 4 * S_MAX];
-        for d in 0..4 {
-            self.w.own_t[seed][d].copy_from_slice(&od[d * no..d * no + 8]);
-            st_t[d * s..(d + 1) * s].copy_from_slice(&od[d * no + 8..(d + 1) * no]);
+        (K::SET.fwd_dk)(p, cj, &mut od[..dirs * no]);
+        let mut st_t = [0.0; DIRS_MAX * S_MAX];
+        for d in 0..dirs {
+            self.w.own_t[seed][d][..own].copy_from_slice(&od[d * no..d * no + own]);
+            st_t[d * s..(d + 1) * s].copy_from_slice(&od[d * no + own..(d + 1) * no]);
         }
         if let Some((cs, u, _, ck)) = hit {
             if cs == seed {
-                let mut cd = [0.0; 16];
+                let mut cd = [0.0; C_MAX * OWN_MAX];
                 (ck.dk)(
-                    &contact_input(p[0], p[1], u, &p[lay.p_s + 12..lay.p_s + 15]),
-                    &mut cd,
+                    &contact_input(&p[..c], u, &p[lay.p_s + 12..lay.p_s + 15])[..Self::NC],
+                    &mut cd[..c * own],
                 );
-                for d in 0..2 {
-                    for i in 0..8 {
-                        self.w.own_t[seed][d][i] += cd[d * 8 + i];
+                for d in 0..c {
+                    for i in 0..own {
+                        self.w.own_t[seed][d][i] += cd[d * own + i];
                     }
                 }
             }
         }
         for seg in seed + 1..self.n {
             let p = &self.w.p[seg * lay.np..(seg + 1) * lay.np];
-            let mut oj = [0.0; 4 * NO_MAX];
-            (K::SET.fwd_jvp)(p, &st_t[..4 * s], &mut oj[..4 * no]);
-            for d in 0..4 {
-                self.w.own_t[seg][d].copy_from_slice(&oj[d * no..d * no + 8]);
+            let mut oj = [0.0; DIRS_MAX * NO_MAX];
+            (K::SET.fwd_jvp)(p, &st_t[..dirs * s], &mut oj[..dirs * no]);
+            for d in 0..dirs {
+                self.w.own_t[seg][d][..own].copy_from_slice(&oj[d * no..d * no + own]);
             }
             if let Some((cs, u, _, ck)) = hit {
                 if cs == seg {
-                    for d in 0..4 {
-                        let mut co = [0.0; 8];
+                    for d in 0..dirs {
+                        let mut co = [0.0; OWN_MAX];
                         (ck.eval)(
-                            &contact_input(p[0], p[1], u, &st_t[d * s + 12..d * s + 15]),
-                            &mut co,
+                            &contact_input(&p[..c], u, &st_t[d * s + 12..d * s + 15])[..Self::NC],
+                            &mut co[..own],
                         );
-                        for (a, b) in self.w.own_t[seg][d].iter_mut().zip(co) {
+                        for (a, b) in self.w.own_t[seg][d][..own].iter_mut().zip(co) {
                             *a += b;
                         }
                     }
                 }
             }
-            for d in 0..4 {
-                st_t[d * s..(d + 1) * s].copy_from_slice(&oj[d * no + 8..(d + 1) * no]);
+            for d in 0..dirs {
+                st_t[d * s..(d + 1) * s].copy_from_slice(&oj[d * no + own..(d + 1) * no]);
             }
         }
     }
 }
 
-/// The backward kernel's input for a segment.
+/// The contact kernel's input for curvatures `k` (its first `k.len() + 1 + NF + 3` entries).
 #[inline]
-fn bwd_input(p: &[f64], lay: &Layout, fm: &[f64; 6], own: &[f64; 8]) -> [f64; NB] {
-    let mut b = [0.0; NB];
-    b[0] = p[0];
-    b[1] = p[1];
-    b[2] = p[lay.p_l];
-    b[3..3 + NF].copy_from_slice(&p[lay.p_fl..lay.p_fl + NF]);
-    b[3 + NF..9 + NF].copy_from_slice(fm);
-    b[9 + NF..].copy_from_slice(own);
-    b
-}
-
-/// The contact kernel's input.
-#[inline]
-fn contact_input(k0: f64, k1: f64, u: f64, force: &[f64]) -> [f64; NC] {
-    let mut c = [0.0; NC];
-    c[0] = k0;
-    c[1] = k1;
-    c[2] = u;
-    c[3..3 + NF].copy_from_slice(&ffamily::<NF>((k0 * k0 + k1 * k1) * (u * u)));
-    c[3 + NF..].copy_from_slice(force);
+fn contact_input(k: &[f64], u: f64, force: &[f64]) -> [f64; NC_MAX] {
+    let n = k.len();
+    let mut c = [0.0; NC_MAX];
+    c[..n].copy_from_slice(k);
+    c[n] = u;
+    c[n + 1..n + 1 + NF].copy_from_slice(&ffamily::<NF>(norm2(k) * (u * u)));
+    c[n + 1 + NF..n + 4 + NF].copy_from_slice(force);
     c
 }
 
 /// A vector of the placement kernel's output, from offset `at`.
 #[inline]
-fn vec_at(o: &[f64; NPL], at: usize) -> Vector3<f64> {
+fn vec_at(o: &[f64; NPL_MAX], at: usize) -> Vector3<f64> {
     Vector3::new(o[at], o[at + 1], o[at + 2])
 }
 
 /// `E` from the placement kernel's output.
 #[inline]
-fn frame_of(o: &[f64; NPL]) -> Matrix3<f64> {
+fn frame_of(o: &[f64; NPL_MAX]) -> Matrix3<f64> {
     Matrix3::new(o[3], o[4], o[5], o[6], o[7], o[8], o[9], o[10], o[11])
 }
 
@@ -441,37 +478,49 @@ impl<K: Kernels> StrandDynamics for Recursion<K> {
             jac[(i, i)] = cj;
             jac[(i, d + i)] = -1.0;
         }
-        let lay = Self::LAY;
+        let (c, own) = (Self::C, Self::OWN);
+        let (dirs, nb) = (2 * c, Self::NB);
         for seed in 0..n {
-            let cols = [2 * seed, 2 * seed + 1, d + 2 * seed, d + 2 * seed + 1];
+            // Columns of the seeded directions: d/dq_j, then d/dv_j (+ cj d/dv_j').
+            let col = |dir: usize| {
+                if dir < c {
+                    c * seed + dir
+                } else {
+                    d + c * seed + dir - c
+                }
+            };
             self.forward_tangents(seed, cj, hit);
-            let mut fm_t = [[0.0; 6]; 4];
+            let mut fm_t = [[0.0; 6]; DIRS_MAX];
             for seg in (0..n).rev() {
                 let p = self.p(seg);
-                let mut bdk = [0.0; 16];
+                let mut bdk = [0.0; C_MAX * OWN_MAX];
                 if seg == seed {
-                    (K::SET.bwd_dk)(&bwd_input(p, &lay, &self.w.fm[seg], &[0.0; 8]), &mut bdk);
+                    (K::SET.bwd_dk)(
+                        &self.bwd_input(p, &self.w.fm[seg], &[0.0; OWN_MAX])[..nb],
+                        &mut bdk[..c * own],
+                    );
                 }
-                for dir in 0..4 {
-                    let own = if seg >= seed {
+                for dir in 0..dirs {
+                    let own_t = if seg >= seed {
                         self.w.own_t[seg][dir]
                     } else {
-                        [0.0; 8]
+                        [0.0; OWN_MAX]
                     };
-                    let mut o = [0.0; 8];
-                    (K::SET.bwd)(&bwd_input(p, &lay, &fm_t[dir], &own), &mut o);
-                    if seg == seed && dir < 2 {
-                        for i in 0..8 {
-                            o[i] += bdk[dir * 8 + i];
+                    let mut o = [0.0; OWN_MAX];
+                    (K::SET.bwd)(&self.bwd_input(p, &fm_t[dir], &own_t)[..nb], &mut o[..own]);
+                    if seg == seed && dir < c {
+                        for i in 0..own {
+                            o[i] += bdk[dir * own + i];
                         }
                     }
-                    jac[(d + 2 * seg, cols[dir])] = o[0];
-                    jac[(d + 2 * seg + 1, cols[dir])] = o[1];
-                    fm_t[dir].copy_from_slice(&o[2..8]);
+                    for j in 0..c {
+                        jac[(d + c * seg + j, col(dir))] = o[j];
+                    }
+                    fm_t[dir].copy_from_slice(&o[c..own]);
                 }
             }
-            for j in 0..2 {
-                let i = 2 * seed + j;
+            for j in 0..c {
+                let i = c * seed + j;
                 jac[(d + i, i)] += self.stiff[i];
                 if let Some(damp) = &self.damp {
                     jac[(d + i, d + i)] += damp[i];
@@ -485,34 +534,41 @@ impl<K: Kernels> StrandDynamics for Recursion<K> {
         let zeros = vec![0.0; d];
         self.forward(q, &zeros, &zeros);
         let lay = Self::LAY;
+        let (c, own) = (Self::C, Self::OWN);
         for seed in 0..n {
-            for j in 0..2 {
-                let col = 2 * seed + j;
+            for j in 0..c {
+                let col = c * seed + j;
                 let mut st = [0.0; S_MAX];
                 for seg in seed..n {
                     let w = &mut self.w;
                     w.p1.copy_from_slice(&w.p[seg * lay.np..(seg + 1) * lay.np]);
                     let p = &mut w.p1;
-                    p[4] = if seg == seed && j == 0 { 1.0 } else { 0.0 };
-                    p[5] = if seg == seed && j == 1 { 1.0 } else { 0.0 };
+                    // A unit acceleration of coordinate j of the seed segment.
+                    for (i, a) in p[2 * c..3 * c].iter_mut().enumerate() {
+                        *a = if seg == seed && j == i { 1.0 } else { 0.0 };
+                    }
                     p[lay.p_s..lay.p_s + lay.s].copy_from_slice(&st[..lay.s]);
-                    let mut o = [0.0; 14];
-                    (K::SET.fwd_acc)(p, &mut o);
-                    w.own_t[seg][0].copy_from_slice(&o[..8]);
-                    st[6..12].copy_from_slice(&o[8..14]);
+                    let mut o = [0.0; OWN_MAX + 6];
+                    (K::SET.fwd_acc)(p, &mut o[..own + 6]);
+                    w.own_t[seg][0][..own].copy_from_slice(&o[..own]);
+                    st[6..12].copy_from_slice(&o[own..own + 6]);
                 }
                 let mut fm = [0.0; 6];
                 for seg in (0..n).rev() {
-                    let own = if seg >= seed {
+                    let own_t = if seg >= seed {
                         self.w.own_t[seg][0]
                     } else {
-                        [0.0; 8]
+                        [0.0; OWN_MAX]
                     };
-                    let mut o = [0.0; 8];
-                    (K::SET.bwd)(&bwd_input(self.p(seg), &lay, &fm, &own), &mut o);
-                    m[(2 * seg, col)] = o[0];
-                    m[(2 * seg + 1, col)] = o[1];
-                    fm.copy_from_slice(&o[2..8]);
+                    let mut o = [0.0; OWN_MAX];
+                    (K::SET.bwd)(
+                        &self.bwd_input(self.p(seg), &fm, &own_t)[..Self::NB],
+                        &mut o[..own],
+                    );
+                    for i in 0..c {
+                        m[(c * seg + i, col)] = o[i];
+                    }
+                    fm.copy_from_slice(&o[c..own]);
                 }
             }
         }
@@ -541,16 +597,17 @@ impl<K: Kernels> StrandDynamics for Recursion<K> {
         let mut frame = self.model.root_frame;
         let mut start = self.model.root;
         // Per segment before the contact's: dP/dk_j and g_j (world) and its end point.
+        let c = Self::C;
         for seg in 0..cs {
-            let o = self.placement(q[2 * seg], q[2 * seg + 1], self.model.lengths[seg]);
-            for (j, m) in self.w.moves[seg].iter_mut().enumerate() {
+            let o = self.placement(Self::curvatures(q, seg), self.model.lengths[seg]);
+            for (j, m) in self.w.moves[seg][..2 * c].iter_mut().enumerate() {
                 *m = frame * vec_at(&o, 12 + 3 * j);
             }
             start += frame * vec_at(&o, 0);
             self.w.ends[seg] = start;
             frame *= frame_of(&o);
         }
-        let o = self.placement(q[2 * cs], q[2 * cs + 1], u);
+        let o = self.placement(Self::curvatures(q, cs), u);
         let r = start + frame * vec_at(&o, 0);
         if jac.shape() != (3, self.d) {
             *jac = DMatrix::zeros(3, self.d);
@@ -559,13 +616,13 @@ impl<K: Kernels> StrandDynamics for Recursion<K> {
         for seg in 0..cs {
             // Turning segment `seg` by g_j swings everything beyond its end about that end.
             let moves = &self.w.moves[seg];
-            for j in 0..2 {
-                let col = moves[j] + moves[2 + j].cross(&(r - self.w.ends[seg]));
-                jac.fixed_view_mut::<3, 1>(0, 2 * seg + j).copy_from(&col);
+            for j in 0..c {
+                let col = moves[j] + moves[c + j].cross(&(r - self.w.ends[seg]));
+                jac.fixed_view_mut::<3, 1>(0, c * seg + j).copy_from(&col);
             }
         }
-        for j in 0..2 {
-            jac.fixed_view_mut::<3, 1>(0, 2 * cs + j)
+        for j in 0..c {
+            jac.fixed_view_mut::<3, 1>(0, c * cs + j)
                 .copy_from(&(frame * vec_at(&o, 12 + 3 * j)));
         }
         r
@@ -577,14 +634,12 @@ impl<K: Kernels> StrandDynamics for Recursion<K> {
         let mut start = self.model.root;
         let mut pts = Vec::with_capacity(self.n * per + 1);
         for seg in 0..self.n {
-            let (k0, k1, l) = (q[2 * seg], q[2 * seg + 1], self.model.lengths[seg]);
+            let (k, l) = (Self::curvatures(q, seg), self.model.lengths[seg]);
             pts.push(start);
             for i in 1..per {
-                pts.push(
-                    start + frame * vec_at(&self.placement(k0, k1, l * i as f64 / per as f64), 0),
-                );
+                pts.push(start + frame * vec_at(&self.placement(k, l * i as f64 / per as f64), 0));
             }
-            let o = self.placement(k0, k1, l);
+            let o = self.placement(k, l);
             start += frame * vec_at(&o, 0);
             frame *= frame_of(&o);
         }
@@ -593,6 +648,10 @@ impl<K: Kernels> StrandDynamics for Recursion<K> {
     }
 
     fn name(&self) -> String {
-        format!("generated {} ({})", self.spec.name(), K::SET.key.name())
+        let set = super::spec::SetKey {
+            model: K::MODEL,
+            kernels: K::SET.key,
+        };
+        format!("generated {} ({set})", self.spec.name())
     }
 }

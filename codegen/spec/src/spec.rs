@@ -430,11 +430,143 @@ impl KernelKey {
 
     /// The command that (re)generates this kernel set into `generated/`.
     pub fn regenerate_command(&self) -> String {
-        let mut cmd = String::from("cargo run -p hairhandle-codegen --release --");
+        let mut cmd = String::from(GENERATOR);
         if self.quadrature != DEFAULT_QUADRATURE {
             cmd += &format!(" --quadrature {}", self.quadrature);
         }
         cmd + &format!(" --terms {}", self.terms_arg())
+    }
+}
+
+/// The strand model a kernel set is derived for: how many coordinates a segment has.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
+pub enum Model {
+    /// Twist and bending about the major axis, `w = (k0, k1, 0)` (the paper's model).
+    #[default]
+    SuperHelix2,
+    /// Twist and both curvatures, `w = (k0, k1, k2)` (the original Super-Helices).
+    SuperHelix3,
+}
+
+impl Model {
+    /// Both models.
+    pub const ALL: [Model; 2] = [Model::SuperHelix2, Model::SuperHelix3];
+
+    /// Coordinates per segment.
+    pub const fn coords(self) -> usize {
+        match self {
+            Model::SuperHelix2 => 2,
+            Model::SuperHelix3 => 3,
+        }
+    }
+
+    /// The scene and command-line name, `super-helix-2` or `super-helix-3`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::SuperHelix2 => "super-helix-2",
+            Model::SuperHelix3 => "super-helix-3",
+        }
+    }
+
+    /// The model with `coords` coordinates per segment.
+    pub fn with_coords(coords: usize) -> Option<Self> {
+        Model::ALL.into_iter().find(|m| m.coords() == coords)
+    }
+
+    /// Parses [`Model::name`].
+    pub fn parse(s: &str) -> Result<Self, String> {
+        Model::ALL
+            .into_iter()
+            .find(|m| m.name() == s.trim())
+            .ok_or_else(|| format!("unknown model `{s}` (super-helix-2, super-helix-3)"))
+    }
+}
+
+/// A generated kernel set: the model it is derived for and its [`KernelKey`] (quadrature and
+/// in-segment terms). The 2-DOF sets keep the names of their key (`kernels-g4-drag`); the
+/// 3-DOF ones carry the model in front (`kernels-sh3-g4-drag`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct SetKey {
+    /// The strand model.
+    pub model: Model,
+    /// Quadrature and in-segment terms.
+    pub kernels: KernelKey,
+}
+
+/// The generator's command line up to its options.
+const GENERATOR: &str = "cargo run -p hairhandle-codegen --release --";
+
+/// Name prefix of the 3-DOF kernel sets.
+const SH3_PREFIX: &str = "kernels-sh3-";
+
+/// The kernel sets the generator ships: [`SHIPPED_KERNELS`] for each model.
+pub fn shipped_sets() -> Vec<SetKey> {
+    Model::ALL
+        .into_iter()
+        .flat_map(|model| {
+            SHIPPED_KERNELS
+                .into_iter()
+                .map(move |kernels| SetKey { model, kernels })
+        })
+        .collect()
+}
+
+impl SetKey {
+    /// The 2-DOF set of `kernels`.
+    pub fn two(kernels: KernelKey) -> Self {
+        SetKey {
+            model: Model::SuperHelix2,
+            kernels,
+        }
+    }
+
+    /// Canonical name: `kernels-g4-drag` (2-DOF) or `kernels-sh3-g4-drag` (3-DOF).
+    pub fn name(&self) -> String {
+        let k = self.kernels.name();
+        match self.model {
+            Model::SuperHelix2 => k,
+            Model::SuperHelix3 => k.replacen("kernels-", SH3_PREFIX, 1),
+        }
+    }
+
+    /// Rust module name, e.g. `kernels_sh3_g4_drag`.
+    pub fn module_name(&self) -> String {
+        self.name().replace(['-', '+'], "_")
+    }
+
+    /// File name inside `generated/`.
+    pub fn file_name(&self) -> String {
+        format!("{}.rs", self.module_name())
+    }
+
+    /// Parses a canonical or module name of either model (the inverse of [`SetKey::name`]
+    /// and [`SetKey::module_name`]).
+    pub fn parse(name: &str) -> Result<Self, String> {
+        let n = name.trim().replace('_', "-");
+        match n.strip_prefix(SH3_PREFIX) {
+            Some(rest) => Ok(SetKey {
+                model: Model::SuperHelix3,
+                kernels: KernelKey::parse(&format!("kernels-{rest}"))?,
+            }),
+            None => KernelKey::parse(name).map(SetKey::two),
+        }
+    }
+
+    /// The command that (re)generates this kernel set into `generated/`.
+    pub fn regenerate_command(&self) -> String {
+        let cmd = self.kernels.regenerate_command();
+        match (self.model, cmd.strip_prefix(GENERATOR)) {
+            (Model::SuperHelix3, Some(options)) => {
+                format!("{GENERATOR} --model {}{options}", self.model.name())
+            }
+            _ => cmd,
+        }
+    }
+}
+
+impl fmt::Display for SetKey {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.name())
     }
 }
 

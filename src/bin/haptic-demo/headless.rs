@@ -181,8 +181,8 @@ fn session(
     let mut ls = Lockstep::new(Box::new(device), &config, None).map_err(|e| e.to_string())?;
     let solver = ls.sim().solver().to_owned();
     println!(
-        "wisp: {} strands x {} segments, each standing for {:.0} fibres (wisp scale), solver {solver}, law {law}",
-        config.sim.wisp.strands, config.sim.wisp.segments, config.sim.wisp.fibres
+        "wisp: {} strands x {} segments of {}, each standing for {:.0} fibres (wisp scale), solver {solver}, law {law}",
+        config.sim.wisp.strands, config.sim.wisp.segments, config.sim.wisp.model, config.sim.wisp.fibres
     );
     let csv_err = |e: std::io::Error| format!("cannot write forces.csv: {e}");
     let length = config.sim.wisp.length;

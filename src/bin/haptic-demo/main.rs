@@ -12,7 +12,7 @@ mod window;
 
 use clap::Parser;
 use hairhandle::interaction::{os, ForceLaw, InteractionConfig, SimConfig, WispConfig, MAX_FIBRES};
-use hairhandle::model::HairType;
+use hairhandle::model::{HairType, ModelKind};
 use hairhandle::solver::SolverKind;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -63,6 +63,11 @@ struct Cli {
     /// Strand equations: `generated`, `recursive` (hand-written O(N), plain f64) or `handwritten` (dual-number oracle).
     #[arg(long, default_value = "generated")]
     solver: SolverKind,
+    /// Super-Helix model: `super-helix-2` (twist and bend about the major axis, the paper's; the
+    /// default, see docs/fidelity.md) or `super-helix-3` (twist and both bends: strands also
+    /// bend out of the wisp's plane).
+    #[arg(long, default_value = "super-helix-2")]
+    model: ModelKind,
 }
 
 fn parse_hair(s: &str) -> Result<HairType, String> {
@@ -95,6 +100,7 @@ fn config(cli: &Cli) -> InteractionConfig {
                 strands: cli.strands as usize,
                 segments: cli.segments as usize,
                 fibres: cli.fibres,
+                model: cli.model,
                 ..WispConfig::default()
             },
             hair: cli.hair.first().copied().unwrap_or(HairType::GA1),

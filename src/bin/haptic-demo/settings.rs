@@ -2,7 +2,7 @@
 //! replay rebuilds exactly the wisp and loops that were recorded).
 
 use hairhandle::interaction::{ForceLaw, InteractionConfig};
-use hairhandle::model::HairType;
+use hairhandle::model::{HairType, ModelKind};
 use hairhandle::solver::SolverKind;
 
 /// The settings a session depends on, as `key=value` pairs.
@@ -19,6 +19,7 @@ pub fn config_to_meta(c: &InteractionConfig) -> Vec<(String, String)> {
         kv("rotational_inertia", w.rotational_inertia.to_string()),
         kv("rtol", w.rtol.to_string()),
         kv("atol", w.atol.to_string()),
+        kv("model", w.model.to_string()),
         kv("solver", c.sim.solver.to_string()),
         kv("law", c.sim.law.to_string()),
         kv("fibres", w.fibres.to_string()),
@@ -52,6 +53,7 @@ pub fn config_from_meta(
             }
             "rtol" => w.rtol = num()?,
             "atol" => w.atol = num()?,
+            "model" => w.model = v.parse::<ModelKind>().map_err(|e| bad(&e))?,
             "solver" => c.sim.solver = v.parse::<SolverKind>().map_err(|e| bad(&e))?,
             "law" => c.sim.law = v.parse::<ForceLaw>().map_err(|e| bad(&e))?,
             "fibres" => w.fibres = num()?,

@@ -346,6 +346,7 @@ impl Ui {
                     ForceLaw::Contact => "contact (teeth, penalty + friction)",
                 }
             ),
+            format!("  model {}", self.config.sim.wisp.model),
             String::new(),
             format!("force |F| {:.3} N", view.felt.norm()),
             format!("  across {perp:.3} N, along {par:.3} N"),
@@ -373,7 +374,11 @@ impl Ui {
                 "simulation: {:.0} frames/s, RTF {:.2}",
                 rates.frames_per_s, rates.rtf
             ),
-            format!("  capacity {:.2}x real time", frame.counters.capacity()),
+            format!(
+                "  capacity {:.2}x real time, {:.2} s slipped",
+                frame.counters.capacity(),
+                frame.counters.slipped
+            ),
             format!("  {}", frame.solver),
             format!("  solver failures: {}", frame.failures),
             match &frame.fix_report {

@@ -184,12 +184,18 @@ fn series_pair(z: f64, m: usize, terms: usize) -> (f64, f64) {
 ///     + sum_i (Db[S-i] d_i x e + Dc[S-i] ((d_i.e) w + (w.e) d_i))
 ///     + sum_(i<j) Dc[S-i-j] ((d_i.e) d_j + (d_j.e) d_i)`.
 ///
-/// `w`, `e` and the directions lie in the plane of `e0, e1` (the callers' curvatures, rates and
-/// basis vectors), so every cross product is along `e2` and every other term in the plane.
-pub fn d_phi(co: &Coefs<4>, w: &V3, e: &V3, dirs: &[V3]) -> V3 {
-    debug_assert!(w.z == 0.0 && e.z == 0.0 && dirs.iter().all(|d| d.z == 0.0));
-    let dot = |a: &V3, b: &V3| a.x * b.x + a.y * b.y;
-    let cross = |a: &V3, b: &V3| a.x * b.y - a.y * b.x;
+/// `SPATIAL = false`: `w`, `e` and the directions lie in the plane of `e0, e1` (the 2-DOF
+/// model's curvatures, rates and basis vectors), so every cross product is along `e2` and
+/// every other term in the plane; `true`: any vectors (the 3-DOF model).
+pub fn d_phi<const SPATIAL: bool>(co: &Coefs<4>, w: &V3, e: &V3, dirs: &[V3]) -> V3 {
+    debug_assert!(SPATIAL || (w.z == 0.0 && e.z == 0.0 && dirs.iter().all(|d| d.z == 0.0)));
+    let dot = |a: &V3, b: &V3| {
+        if SPATIAL {
+            a.dot(b)
+        } else {
+            a.x * b.x + a.y * b.y
+        }
+    };
     let lam = |d: &V3| 2.0 * dot(w, d);
     let mu = |a: &V3, b: &V3| 2.0 * dot(a, b);
     let (a, b, c) = (&co.a, &co.b, &co.c);
@@ -225,12 +231,13 @@ pub fn d_phi(co: &Coefs<4>, w: &V3, e: &V3, dirs: &[V3]) -> V3 {
         _ => unreachable!("at most three directions"),
     };
     let we = dot(w, e);
-    // In-plane coefficients of e and w, the e2 component, then each direction's own terms.
-    let (ce, mut cw, mut z) = (da, dc * we, db * cross(w, e));
-    let mut xy = [0.0; 2];
+    // The coefficients of e and w, the cross products, then each direction's own terms.
+    let (ce, mut cw) = (da, dc * we);
+    let mut cross = w.cross(e) * db;
+    let mut along = V3::zeros();
     for (i, d) in dirs.iter().enumerate() {
         let de = dot(d, e);
-        z += rest_b[i] * cross(d, e);
+        cross += d.cross(e) * rest_b[i];
         cw += rest_c[i] * de;
         let mut cd = rest_c[i] * we;
         for (pi, (j, k)) in [(0, 1), (0, 2), (1, 2)].into_iter().enumerate() {
@@ -241,22 +248,30 @@ pub fn d_phi(co: &Coefs<4>, w: &V3, e: &V3, dirs: &[V3]) -> V3 {
                 cd += pair_c[pi] * dot(&dirs[j], e);
             }
         }
-        xy[0] += cd * d.x;
-        xy[1] += cd * d.y;
+        along += d * cd;
     }
-    V3::new(ce * e.x + cw * w.x + xy[0], ce * e.y + cw * w.y + xy[1], z)
+    if SPATIAL {
+        e * ce + w * cw + along + cross
+    } else {
+        // In the plane, the cross products have their e2 component only.
+        V3::new(
+            ce * e.x + cw * w.x + along.x,
+            ce * e.y + cw * w.y + along.y,
+            cross.z,
+        )
+    }
 }
 
 /// The kinematics of one point of a segment at local arclength `u`, in the segment's start
-/// frame, given the segment's curvatures `k`, their rates `v` and accelerations `vp`.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Local {
+/// frame, given the segment's `C` curvatures `k`, their rates `v` and accelerations `vp`.
+#[derive(Clone, Copy, Debug)]
+pub struct Local<const C: usize> {
     /// `P(u)` (m) `= g_0`.
     pub p: V3,
     /// `dP/dk_j` (m^2).
-    pub dp: [V3; 2],
-    /// `g_1 = Phi e1` (m), the angular generator of the bend.
-    pub g1: V3,
+    pub dp: [V3; C],
+    /// The angular generators `g_j = Phi e_j` (m): `dE/dk_j E^T = [g_j]x`.
+    pub g: [V3; C],
     /// `dP/dt` (m/s).
     pub pd: V3,
     /// `d^2 P/dt^2` (m/s^2).
@@ -267,28 +282,95 @@ pub struct Local {
     pub orel_d: V3,
 }
 
-impl Local {
-    /// The angular generator `g_j` (m).
-    #[inline]
-    pub fn g(&self, j: usize) -> V3 {
-        if j == 0 {
-            self.p
-        } else {
-            self.g1
+impl<const C: usize> Default for Local<C> {
+    fn default() -> Self {
+        let z = V3::zeros();
+        Local {
+            p: z,
+            dp: [z; C],
+            g: [z; C],
+            pd: z,
+            pdd: z,
+            orel: z,
+            orel_d: z,
         }
     }
 }
 
-/// `P(u)` (m) from the coefficients at `u`.
+/// `sum_j x_j c_j`.
+#[inline(always)]
+fn combine<const C: usize>(x: &[V3; C], c: &[f64; C]) -> V3 {
+    let mut s = x[0] * c[0];
+    for j in 1..C {
+        s += x[j] * c[j];
+    }
+    s
+}
+
+/// The kinematics of a segment with `C` coordinates per segment: the 2-DOF model ([`Planar`],
+/// `w = (k0, k1, 0)`) or the 3-DOF one ([`Spatial`], `w = (k0, k1, k2)`). The solver is
+/// written once over this; each model has its own closed forms.
+pub trait Helix<const C: usize>: Copy + Clone + std::fmt::Debug + Default + Send + 'static {
+    /// The Darboux vector of curvatures `k` (or of their rates).
+    fn darboux(k: &[f64; C]) -> V3;
+    /// `P(u)` (m) from the coefficients at `u`.
+    fn offset<const K: usize>(co: &Coefs<K>, k: &[f64; C]) -> V3;
+    /// [`Local`] at rest: `P`, `dP/dk_j` and `g_j` (`K >= 2`).
+    fn shape<const K: usize>(co: &Coefs<K>, k: &[f64; C]) -> Local<C>;
+    /// [`Local`] with rates `v` and accelerations `vp` (`rot`: also `orel_d`).
+    fn local(co: &Coefs<3>, k: &[f64; C], v: &[f64; C], vp: &[f64; C], rot: bool) -> Local<C>;
+    /// The rotation `E = I + a [w]x + b [w]x^2` (columns: the frame at `u` in the start frame).
+    fn rotation(a: f64, b: f64, k: &[f64; C]) -> Matrix3<f64>;
+    /// [`d_phi`] for this model's vectors.
+    fn d_phi(co: &Coefs<4>, w: &V3, e: &V3, dirs: &[V3]) -> V3;
+}
+
+/// The 2-DOF Super-Helix: twist and the bend about the major axis.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Planar;
+
+/// The 3-DOF Super-Helix: twist and both bends.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Spatial;
+
+impl Helix<2> for Planar {
+    #[inline(always)]
+    fn darboux(k: &[f64; 2]) -> V3 {
+        V3::new(k[0], k[1], 0.0)
+    }
+    #[inline(always)]
+    fn offset<const K: usize>(co: &Coefs<K>, k: &[f64; 2]) -> V3 {
+        offset(co, *k)
+    }
+    #[inline(always)]
+    fn shape<const K: usize>(co: &Coefs<K>, k: &[f64; 2]) -> Local<2> {
+        shape(co, *k)
+    }
+    #[inline(always)]
+    fn local(co: &Coefs<3>, k: &[f64; 2], v: &[f64; 2], vp: &[f64; 2], rot: bool) -> Local<2> {
+        local(co, *k, *v, *vp, rot)
+    }
+    #[inline(always)]
+    fn rotation(a: f64, b: f64, k: &[f64; 2]) -> Matrix3<f64> {
+        rotation(a, b, *k)
+    }
+    #[inline(always)]
+    fn d_phi(co: &Coefs<4>, w: &V3, e: &V3, dirs: &[V3]) -> V3 {
+        d_phi::<false>(co, w, e, dirs)
+    }
+}
+
+/// `P(u)` (m) of the 2-DOF model from the coefficients at `u`.
 #[inline]
 pub fn offset<const K: usize>(co: &Coefs<K>, k: [f64; 2]) -> V3 {
     let (a, b, c) = (co.a[0], co.b[0], co.c[0]);
     V3::new(a + c * k[0] * k[0], c * k[0] * k[1], -b * k[1])
 }
 
-/// [`Local`] at rest: `P`, `dP/dk_j` and `g_1` from the coefficients at `u` (`K >= 2`).
+/// [`Local`] at rest of the 2-DOF model: `P`, `dP/dk_j` and `g_j` from the coefficients at
+/// `u` (`K >= 2`).
 #[inline]
-pub fn shape<const K: usize>(co: &Coefs<K>, k: [f64; 2]) -> Local {
+pub fn shape<const K: usize>(co: &Coefs<K>, k: [f64; 2]) -> Local<2> {
     let (a, a1, b, b1, c, c1) = (co.a[0], co.a[1], co.b[0], co.b[1], co.c[0], co.c[1]);
     let (k0, k1) = (k[0], k[1]);
     let g1 = V3::new(c * k0 * k1, a + c * k1 * k1, b * k0);
@@ -296,22 +378,24 @@ pub fn shape<const K: usize>(co: &Coefs<K>, k: [f64; 2]) -> Local {
     let pp = V3::new(a1 + c1 * k0 * k0, c1 * k0 * k1, -b1 * k1);
     let dp0 = pp * (2.0 * k0) + V3::new(2.0 * c * k0, c * k1, 0.0);
     let dp1 = pp * (2.0 * k1) + V3::new(0.0, c * k0, -b);
+    let p = offset(co, k);
     Local {
-        p: offset(co, k),
+        p,
         dp: [dp0, dp1],
-        g1,
+        g: [p, g1],
         ..Local::default()
     }
 }
 
-/// [`Local`] from the coefficients at `u` (`rot`: also `orel_d`). Specialised forms of
-/// [`d_phi`] for `w, e_j, v, vp` in the plane of `e0, e1`; the unit tests check them against it.
+/// [`Local`] of the 2-DOF model from the coefficients at `u` (`rot`: also `orel_d`).
+/// Specialised forms of [`d_phi`] for `w, e_j, v, vp` in the plane of `e0, e1`; the unit
+/// tests check them against it.
 #[inline(always)]
-pub fn local(co: &Coefs<3>, k: [f64; 2], v: [f64; 2], vp: [f64; 2], rot: bool) -> Local {
+pub fn local(co: &Coefs<3>, k: [f64; 2], v: [f64; 2], vp: [f64; 2], rot: bool) -> Local<2> {
     let ([_, a1, a2], [_, b1, b2], [c, c1, c2]) = (co.a, co.b, co.c);
     let (k0, k1) = (k[0], k[1]);
     let mut at = shape(co, k);
-    let ([dp0, dp1], p, g1) = (at.dp, at.p, at.g1);
+    let ([dp0, dp1], [p, g1]) = (at.dp, at.g);
     at.pd = dp0 * v[0] + dp1 * v[1];
     // D^2(Phi e0)[w', w'] with lam = 2 w.w', mu = 2 w'.w'.
     let lam = 2.0 * (k0 * v[0] + k1 * v[1]);
@@ -337,7 +421,7 @@ pub fn local(co: &Coefs<3>, k: [f64; 2], v: [f64; 2], vp: [f64; 2], rot: bool) -
     at
 }
 
-/// The rotation `E = I + a [w]x + b [w]x^2` (columns: the frame at `u` in the start frame).
+/// The rotation `E = I + a [w]x + b [w]x^2` of the 2-DOF model.
 #[inline]
 pub fn rotation(a: f64, b: f64, k: [f64; 2]) -> Matrix3<f64> {
     let (k0, k1) = (k[0], k[1]);
@@ -354,86 +438,202 @@ pub fn rotation(a: f64, b: f64, k: [f64; 2]) -> Matrix3<f64> {
     )
 }
 
-/// The derivative of a point's [`Local`] along one coordinate of its own segment: twist or bend
+impl Helix<3> for Spatial {
+    #[inline(always)]
+    fn darboux(k: &[f64; 3]) -> V3 {
+        V3::from(*k)
+    }
+
+    /// `P = Phi e0 = a e0 + b w x e0 + c k0 w`.
+    #[inline]
+    fn offset<const K: usize>(co: &Coefs<K>, k: &[f64; 3]) -> V3 {
+        let (a, b, c) = (co.a[0], co.b[0], co.c[0]);
+        let [k0, k1, k2] = *k;
+        V3::new(a + c * k0 * k0, c * k0 * k1 + b * k2, c * k0 * k2 - b * k1)
+    }
+
+    /// `g_j = a e_j + b w x e_j + c k_j w`, and
+    /// `dP/dk_m = 2 k_m (a' e0 + b' w x e0 + c' k0 w) + b e_m x e0 + c (delta_m0 w + k0 e_m)`.
+    #[inline]
+    fn shape<const K: usize>(co: &Coefs<K>, k: &[f64; 3]) -> Local<3> {
+        let (a, a1, b, b1, c, c1) = (co.a[0], co.a[1], co.b[0], co.b[1], co.c[0], co.c[1]);
+        let [k0, k1, k2] = *k;
+        let p = Self::offset(co, k);
+        let g1 = V3::new(c * k0 * k1 - b * k2, a + c * k1 * k1, c * k1 * k2 + b * k0);
+        let g2 = V3::new(c * k0 * k2 + b * k1, c * k1 * k2 - b * k0, a + c * k2 * k2);
+        let pp = V3::new(
+            a1 + c1 * k0 * k0,
+            c1 * k0 * k1 + b1 * k2,
+            c1 * k0 * k2 - b1 * k1,
+        );
+        let dp0 = pp * (2.0 * k0) + V3::new(2.0 * c * k0, c * k1, c * k2);
+        let dp1 = pp * (2.0 * k1) + V3::new(0.0, c * k0, -b);
+        let dp2 = pp * (2.0 * k2) + V3::new(0.0, b, c * k0);
+        Local {
+            p,
+            dp: [dp0, dp1, dp2],
+            g: [p, g1, g2],
+            ..Local::default()
+        }
+    }
+
+    /// With `lam = 2 w.v`, `mu = 2 v.v`: `P' = sum dP_m v_m`,
+    /// `P'' = sum dP_m v'_m + D^2(Phi e0)[v, v]`, `omega_rel = Phi v`,
+    /// `omega_rel' = Phi v' + D(Phi v)[v]` (the terms of [`d_phi`] written out).
+    #[inline]
+    fn local(co: &Coefs<3>, k: &[f64; 3], v: &[f64; 3], vp: &[f64; 3], rot: bool) -> Local<3> {
+        let ([_, a1, a2], [_, b1, b2], [c, c1, c2]) = (co.a, co.b, co.c);
+        let mut at = Self::shape(co, k);
+        let (w, vv) = (V3::from(*k), V3::from(*v));
+        at.pd = combine(&at.dp, v);
+        let lam = 2.0 * w.dot(&vv);
+        let mu = 2.0 * vv.dot(&vv);
+        let l2 = lam * lam;
+        let (a2s, b2s, c2s) = (a2 * l2 + a1 * mu, b2 * l2 + b1 * mu, c2 * l2 + c1 * mu);
+        // D^2(Phi e0)[v, v] = a'' e0 + b'' w x e0 + c'' k0 w + 2 b' lam v x e0
+        //   + 2 c' lam (v0 w + k0 v) + 2 c v0 v  (a'' = a2 lam^2 + a1 mu, likewise b'', c'').
+        let (wxe0, vxe0) = (V3::new(0.0, w.z, -w.y), V3::new(0.0, vv.z, -vv.y));
+        let h = V3::x() * a2s
+            + wxe0 * b2s
+            + w * (c2s * w.x)
+            + vxe0 * (2.0 * b1 * lam)
+            + (w * vv.x + vv * w.x) * (2.0 * c1 * lam)
+            + vv * (2.0 * c * vv.x);
+        at.pdd = combine(&at.dp, vp) + h;
+        at.orel = combine(&at.g, v);
+        if rot {
+            let s = lam * c1 * 0.5 * lam + c * 0.5 * mu;
+            let t = lam * a1 + c * 0.5 * lam;
+            let dd = vv * t + w * s + w.cross(&vv) * (lam * b1);
+            at.orel_d = combine(&at.g, vp) + dd;
+        }
+        at
+    }
+
+    /// `E = I + a [w]x + b (w w^T - |w|^2 I)`.
+    #[inline]
+    fn rotation(a: f64, b: f64, k: &[f64; 3]) -> Matrix3<f64> {
+        let [k0, k1, k2] = *k;
+        let (s01, s12, s02) = (k0 * k0 + k1 * k1, k1 * k1 + k2 * k2, k0 * k0 + k2 * k2);
+        Matrix3::new(
+            1.0 - b * s12,
+            b * k0 * k1 - a * k2,
+            a * k1 + b * k0 * k2,
+            b * k0 * k1 + a * k2,
+            1.0 - b * s02,
+            b * k1 * k2 - a * k0,
+            b * k0 * k2 - a * k1,
+            a * k0 + b * k1 * k2,
+            1.0 - b * s01,
+        )
+    }
+
+    #[inline(always)]
+    fn d_phi(co: &Coefs<4>, w: &V3, e: &V3, dirs: &[V3]) -> V3 {
+        d_phi::<true>(co, w, e, dirs)
+    }
+}
+
+/// The derivative of a point's [`Local`] along one coordinate of its own segment: curvature
 /// `m` (then `gamma = g_m`, the frame turns by `dE = [gamma]x E`), or its rate and acceleration
 /// `(dv, dvp) e_m` (then `gamma = 0`).
 #[derive(Clone, Copy, Debug, Default)]
-pub struct LocalTangent {
+pub struct LocalTangent<const C: usize> {
     /// The derivative of every field.
-    pub d: Local,
+    pub d: Local<C>,
     /// The infinitesimal rotation of the frame at `u` (rad per unit of the coordinate).
     pub gamma: V3,
 }
 
 /// The distinct derivatives of `Phi e` at one point that the tangents along its own segment's
-/// coordinates need (nine [`d_phi`] evaluations; the rest are contractions).
+/// coordinates need (`(C - 1) C + C (C + 1) / 2 + 2 C` [`d_phi`] evaluations: nine for the
+/// 2-DOF model, eighteen for the 3-DOF one; the rest are contractions).
 #[derive(Clone, Copy, Debug)]
-pub struct SeedTable {
-    /// `D(Phi e1)[e_m]`.
-    g1_k: [V3; 2],
-    /// `D^2(Phi e0)[e_i, e_j]` for `(i, j) = (0, 0), (0, 1), (1, 1)`.
-    p_kk: [V3; 3],
+pub struct SeedTable<const C: usize> {
+    /// `g_k[j][m] = D(Phi e_j)[e_m]` (`g_k[0]` is `dP/dk`).
+    g_k: [[V3; C]; C],
+    /// `D^2(Phi e0)[e_i, e_j]` (symmetric).
+    p_kk: [[V3; C]; C],
     /// `D^3(Phi e0)[w', w', e_m]`.
-    p_vvk: [V3; 2],
+    p_vvk: [V3; C],
     /// `D^2(Phi w')[w', e_m]`.
-    o_vk: [V3; 2],
+    o_vk: [V3; C],
 }
 
-impl SeedTable {
-    /// The table at a point with coefficients `co` (third order), curvatures `k`, rates `v`.
-    pub fn new(co: &Coefs<4>, k: [f64; 2], v: [f64; 2]) -> Self {
-        let w = V3::new(k[0], k[1], 0.0);
-        let vv = V3::new(v[0], v[1], 0.0);
-        let (e0, e1) = (V3::x(), V3::y());
-        let e = [e0, e1];
-        SeedTable {
-            g1_k: e.map(|em| d_phi(co, &w, &e1, &[em])),
-            p_kk: [[e0, e0], [e0, e1], [e1, e1]].map(|d| d_phi(co, &w, &e0, &d)),
-            p_vvk: e.map(|em| d_phi(co, &w, &e0, &[vv, vv, em])),
-            o_vk: e.map(|em| d_phi(co, &w, &vv, &[vv, em])),
+impl<const C: usize> SeedTable<C> {
+    /// The table at a point with coefficients `co` (third order), rest kinematics `at`,
+    /// curvatures `k`, rates `v`.
+    pub fn new<H: Helix<C>>(co: &Coefs<4>, at: &Local<C>, k: &[f64; C], v: &[f64; C]) -> Self {
+        let w = H::darboux(k);
+        let vv = H::darboux(v);
+        let e = |i: usize| V3::ith(i, 1.0);
+        let e0 = V3::x();
+        let mut g_k = [[V3::zeros(); C]; C];
+        g_k[0] = at.dp;
+        for (j, row) in g_k.iter_mut().enumerate().skip(1) {
+            for (m, x) in row.iter_mut().enumerate() {
+                *x = H::d_phi(co, &w, &e(j), &[e(m)]);
+            }
         }
-    }
-
-    /// `D^2(Phi e0)[e_i, e_j]`.
-    #[inline]
-    fn p_kk(&self, i: usize, j: usize) -> V3 {
-        self.p_kk[i + j]
+        // Symmetric: each pair once.
+        let mut p_kk = [[V3::zeros(); C]; C];
+        for (i, m) in (0..C).flat_map(|i| (i..C).map(move |m| (i, m))) {
+            p_kk[i][m] = H::d_phi(co, &w, &e0, &[e(i), e(m)]);
+            p_kk[m][i] = p_kk[i][m];
+        }
+        SeedTable {
+            g_k,
+            p_kk,
+            p_vvk: std::array::from_fn(|m| H::d_phi(co, &w, &e0, &[vv, vv, e(m)])),
+            o_vk: std::array::from_fn(|m| H::d_phi(co, &w, &vv, &[vv, e(m)])),
+        }
     }
 }
 
 /// Along curvature `k_m` of the point's segment, from its [`SeedTable`] and primal [`Local`],
 /// with rates `v` and accelerations `vp`.
-pub fn tangent_k(t: &SeedTable, at: &Local, v: [f64; 2], vp: [f64; 2], m: usize) -> LocalTangent {
-    let dp = [t.p_kk(0, m), t.p_kk(1, m)];
-    let (p, g1) = (at.dp[m], t.g1_k[m]);
+#[inline]
+pub fn tangent_k<const C: usize>(
+    t: &SeedTable<C>,
+    at: &Local<C>,
+    v: &[f64; C],
+    vp: &[f64; C],
+    m: usize,
+) -> LocalTangent<C> {
+    let dp: [V3; C] = std::array::from_fn(|j| t.p_kk[j][m]);
+    let g: [V3; C] = std::array::from_fn(|j| t.g_k[j][m]);
     LocalTangent {
         d: Local {
-            p,
+            p: at.dp[m],
             dp,
-            g1,
-            pd: dp[0] * v[0] + dp[1] * v[1],
-            pdd: dp[0] * vp[0] + dp[1] * vp[1] + t.p_vvk[m],
-            orel: p * v[0] + g1 * v[1],
-            orel_d: p * vp[0] + g1 * vp[1] + t.o_vk[m],
+            g,
+            pd: combine(&dp, v),
+            pdd: combine(&dp, vp) + t.p_vvk[m],
+            orel: combine(&g, v),
+            orel_d: combine(&g, vp) + t.o_vk[m],
         },
-        gamma: at.g(m),
+        gamma: at.g[m],
     }
 }
 
 /// Along the rate `dv` and acceleration `dvp` of coordinate `m` of the point's segment.
-pub fn tangent_v(
-    t: &SeedTable,
-    at: &Local,
-    v: [f64; 2],
+#[inline]
+pub fn tangent_v<const C: usize>(
+    t: &SeedTable<C>,
+    at: &Local<C>,
+    v: &[f64; C],
     m: usize,
     dv: f64,
     dvp: f64,
-) -> LocalTangent {
-    let gm = at.g(m);
-    // D(Phi e_m)[w'] + D(Phi w')[e_m], with D(Phi e_i)[e_j] = dP_j (i = 0), g1_k[j] (i = 1).
-    let row = if m == 0 { at.dp } else { t.g1_k };
-    let mixed = row[0] * v[0] + row[1] * v[1] + at.dp[m] * v[0] + t.g1_k[m] * v[1];
-    let p_vk = t.p_kk(0, m) * v[0] + t.p_kk(1, m) * v[1];
+) -> LocalTangent<C> {
+    let gm = at.g[m];
+    // D(Phi e_m)[w'] + D(Phi w')[e_m].
+    let mut mixed = V3::zeros();
+    let mut p_vk = V3::zeros();
+    for (j, vj) in v.iter().enumerate() {
+        mixed += (t.g_k[m][j] + t.g_k[j][m]) * *vj;
+        p_vk += t.p_kk[j][m] * *vj;
+    }
     LocalTangent {
         d: Local {
             pd: at.dp[m] * dv,
@@ -449,8 +649,6 @@ pub fn tangent_v(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::kinematics::{generator, segment_map};
-    use crate::model::scalar::Dual;
 
     /// `(z, [f_1, f_2, f_3]^(n) for n = 0..3)`: mpmath at 140 digits, the term-wise
     /// differentiated series `sum_k (-1)^k k!/(k-n)! z^(k-n) / (2k+m)!` until terms < 1e-80.
@@ -884,107 +1082,194 @@ mod tests {
         );
     }
 
-    fn seeded(k: [f64; 2], j: usize) -> [Dual<f64>; 2] {
-        std::array::from_fn(|i| Dual::new(k[i], if i == j { 1.0 } else { 0.0 }))
-    }
+    use crate::model::kinematics::Darboux;
+    use crate::model::scalar::Jet2;
 
-    // Reference: `model::kinematics` (dual numbers) for P, g_j, E and dP/dk_j; `d_phi` for the
-    // time derivatives (the same quantities by the general formula). Agreement to 1e-14
-    // relative, at straight, gently and strongly curved segments.
-    #[test]
-    fn local_matches_dual_kinematics_and_d_phi() {
-        for (k, u) in [
-            ([0.0, 0.0], 0.01),
-            ([1e-9, -2e-9], 0.01),
-            ([3.0, -7.0], 0.02),
-            ([-40.0, 25.0], 0.1),
-            ([200.0, 150.0], 0.05),
-        ] {
-            let (v, vp) = ([0.7, -1.3], [5.0, 2.5]);
-            let x = k[0] * k[0] + k[1] * k[1];
-            let co3 = coefs::<3>(x, u);
-            let co4 = coefs::<4>(x, u);
-            let at = local(&co3, k, v, vp, true);
-            let map = segment_map(k[0], k[1], u);
-            let close = |a: V3, b: [f64; 3], what: &str| {
-                let b = V3::from(b);
-                assert!(
-                    (a - b).norm() <= 1e-14 * (b.norm() + u),
-                    "{what} k={k:?} u={u}: {a:?} vs {b:?}"
-                );
-            };
-            close(at.p, map.p.values(), "P");
-            let (_, bb, cc) = map.abc;
-            close(at.g1, generator(k[0], k[1], u, bb, cc, 1).values(), "g1");
-            let e = rotation(co3.a[0], co3.b[0], k);
-            let ev = map.e.values();
-            for (r, row) in ev.iter().enumerate() {
-                close(e.row(r).transpose(), *row, "E");
-            }
-            for j in 0..2 {
-                let dk = seeded(k, j);
-                let pj = segment_map(dk[0], dk[1], u).p.map(|c| c.eps).values();
-                close(at.dp[j], pj, "dP/dk");
-            }
-            let w = V3::new(k[0], k[1], 0.0);
-            let (vv, vvp) = (V3::new(v[0], v[1], 0.0), V3::new(vp[0], vp[1], 0.0));
-            let e0 = V3::x();
-            let pdd = d_phi(&co4, &w, &e0, &[vvp]) + d_phi(&co4, &w, &e0, &[vv, vv]);
-            close(at.pd, d_phi(&co4, &w, &e0, &[vv]).into(), "P'");
-            close(at.pdd, pdd.into(), "P''");
-            close(at.orel, d_phi(&co4, &w, &vv, &[]).into(), "omega_rel");
-            let od = d_phi(&co4, &w, &vvp, &[]) + d_phi(&co4, &w, &vv, &[vv]);
-            close(at.orel_d, od.into(), "omega_rel'");
+    /// `k` as the oracle's Darboux vector.
+    fn darboux<S: Copy, const C: usize>(k: [S; C]) -> Darboux<S> {
+        match C {
+            2 => Darboux::Two([k[0], k[1]]),
+            _ => Darboux::Three([k[0], k[1], k[2]]),
         }
     }
 
-    // Reference: central differences of `local` in k and v (step 1e-6 relative), to 1e-7.
-    #[test]
-    fn tangents_match_differences_of_local() {
-        let (k, u, v, vp) = ([12.0, -30.0], 0.03, [0.7, -1.3], [5.0, 2.5]);
-        let at = |k: [f64; 2], v: [f64; 2], vp: [f64; 2]| {
-            local(&coefs::<3>(k[0] * k[0] + k[1] * k[1], u), k, v, vp, true)
+    /// The reference kinematics of a point at `u`: `model::kinematics` with dual numbers for
+    /// `P`, `g_j`, `E` and `dP/dk_j`, with Taylor jets along `k + v t + vp t^2 / 2` for `P'`,
+    /// `P''`, `omega_rel = axial(E' E^T)` and `omega_rel' = axial(E'' E^T)`.
+    fn reference<const C: usize>(
+        k: [f64; C],
+        v: [f64; C],
+        vp: [f64; C],
+        u: f64,
+    ) -> (Local<C>, Matrix3<f64>) {
+        let map = darboux(k).map(u);
+        let (_, b, c) = map.abc;
+        let g = std::array::from_fn(|j| V3::from(darboux(k).generator(u, b, c, j).values()));
+        let dp = std::array::from_fn(|j| {
+            V3::from(darboux(k).seeded(j).map(u).p.map(|x| x.eps).values())
+        });
+        let jets: [Jet2<f64>; C] = std::array::from_fn(|i| Jet2::new(k[i], v[i], 0.5 * vp[i]));
+        let jm = darboux(jets).map(u);
+        let m = |f: &dyn Fn(Jet2<f64>) -> f64| {
+            let e = jm.e.map(f).values();
+            Matrix3::from_fn(|i, j| e[i][j])
         };
-        let flat = |l: &Local| {
-            [l.p, l.dp[0], l.dp[1], l.g1, l.pd, l.pdd, l.orel, l.orel_d]
+        let (e0, e1, e2) = (m(&|x| x.c0), m(&|x| x.c1), m(&|x| 2.0 * x.c2));
+        let axial = |a: Matrix3<f64>| {
+            let s = (a - a.transpose()) * 0.5;
+            V3::new(s[(2, 1)], s[(0, 2)], s[(1, 0)])
+        };
+        let local = Local {
+            p: V3::from(map.p.values()),
+            dp,
+            g,
+            pd: V3::from(jm.p.map(|x| x.c1).values()),
+            pdd: V3::from(jm.p.map(|x| 2.0 * x.c2).values()),
+            orel: axial(e1 * e0.transpose()),
+            orel_d: axial(e2 * e0.transpose()),
+        };
+        (local, e0)
+    }
+
+    /// Every field of a [`Local`] in one list.
+    fn fields<const C: usize>(l: &Local<C>) -> Vec<V3> {
+        let mut f = vec![l.p, l.pd, l.pdd, l.orel, l.orel_d];
+        f.extend(l.dp);
+        f.extend(l.g);
+        f
+    }
+
+    fn check_local<const C: usize, H: Helix<C>>(k: [f64; C], u: f64) {
+        let v = std::array::from_fn(|i| [0.7, -1.3, 2.1][i]);
+        let vp = std::array::from_fn(|i| [5.0, 2.5, -3.5][i]);
+        let x = k.iter().map(|k| k * k).sum::<f64>();
+        let co3 = coefs::<3>(x, u);
+        let at = H::local(&co3, &k, &v, &vp, true);
+        let (r, e) = reference(k, v, vp, u);
+        // Fields in the order of `fields`: P, P', P'', omega_rel, omega_rel', dP/dk, g.
+        for (i, (a, b)) in fields(&at).iter().zip(fields(&r)).enumerate() {
+            assert!(
+                (a - b).norm() <= 1e-14 * (b.norm() + u),
+                "field {i} k={k:?} u={u}: {a:?} vs {b:?}"
+            );
+        }
+        assert!(
+            (H::rotation(co3.a[0], co3.b[0], &k) - e).norm() < 1e-14,
+            "E k={k:?}"
+        );
+        assert!((H::offset(&co3, &k) - at.p).norm() == 0.0);
+        // The general derivative formula on the same quantities.
+        let co4 = coefs::<4>(x, u);
+        let (w, vv, vvp) = (H::darboux(&k), H::darboux(&v), H::darboux(&vp));
+        let e0 = V3::x();
+        let by_phi = [
+            H::d_phi(&co4, &w, &e0, &[vv]),
+            H::d_phi(&co4, &w, &e0, &[vvp]) + H::d_phi(&co4, &w, &e0, &[vv, vv]),
+            H::d_phi(&co4, &w, &vv, &[]),
+            H::d_phi(&co4, &w, &vvp, &[]) + H::d_phi(&co4, &w, &vv, &[vv]),
+        ];
+        for (a, b) in by_phi.iter().zip([r.pd, r.pdd, r.orel, r.orel_d]) {
+            assert!((a - b).norm() <= 1e-14 * (b.norm() + u), "d_phi k={k:?}");
+        }
+    }
+
+    // Reference: `model::kinematics` with dual numbers and Taylor jets (the oracle's own
+    // kinematics, a different formulation: matrices of jets instead of the contracted
+    // formulas), for both models, at straight, nearly straight, gently and strongly curved
+    // segments. Agreement to 1e-14 relative (rounding of O(10) operations).
+    #[test]
+    fn local_matches_dual_and_jet_kinematics() {
+        for (k, u) in [
+            ([0.0, 0.0, 0.0], 0.01),
+            ([1e-9, -2e-9, 3e-9], 0.01),
+            ([3.0, -7.0, 4.0], 0.02),
+            ([-40.0, 25.0, 10.0], 0.1),
+            ([200.0, 150.0, -90.0], 0.05),
+        ] {
+            check_local::<2, Planar>([k[0], k[1]], u);
+            check_local::<3, Spatial>(k, u);
+            // The 3-DOF model with k2 = 0 is the 2-DOF one.
+            check_local::<3, Spatial>([k[0], k[1], 0.0], u);
+        }
+    }
+
+    // The planar shortcut of `d_phi` against its spatial form on in-plane vectors: the same
+    // terms, so the same values to rounding (1e-15 relative measured; 1e-13 demanded).
+    #[test]
+    fn planar_d_phi_is_the_spatial_one_in_the_plane() {
+        let co = coefs::<4>(12.0_f64.powi(2) + 30.0_f64.powi(2), 0.03);
+        let (w, e) = (V3::new(12.0, -30.0, 0.0), V3::new(0.3, 0.9, 0.0));
+        let d = [V3::new(1.0, 2.0, 0.0), V3::new(-0.5, 0.7, 0.0), V3::y()];
+        for n in 0..=3 {
+            let (a, b) = (
+                d_phi::<false>(&co, &w, &e, &d[..n]),
+                d_phi::<true>(&co, &w, &e, &d[..n]),
+            );
+            assert!((a - b).norm() <= 1e-13 * b.norm(), "n={n}: {a:?} vs {b:?}");
+        }
+    }
+
+    /// Central differences of `local` in `k_m` and along `(v_m, v'_m)` against the tangents,
+    /// every field, relative to the largest entry of the quotient.
+    fn check_tangents<const C: usize, H: Helix<C>>(k: [f64; C]) {
+        let u = 0.03;
+        let v: [f64; C] = std::array::from_fn(|i| [0.7, -1.3, 2.1][i]);
+        let vp: [f64; C] = std::array::from_fn(|i| [5.0, 2.5, -3.5][i]);
+        let at = |k: [f64; C], v: [f64; C], vp: [f64; C]| {
+            let x = k.iter().map(|k| k * k).sum::<f64>();
+            H::local(&coefs::<3>(x, u), &k, &v, &vp, true)
+        };
+        let flat = |l: &Local<C>| {
+            fields(l)
                 .iter()
                 .flat_map(|x| x.iter().copied().collect::<Vec<_>>())
                 .collect::<Vec<f64>>()
         };
-        let co4 = coefs::<4>(k[0] * k[0] + k[1] * k[1], u);
+        let diff = |p: &Local<C>, m: &Local<C>, h: f64| -> Vec<f64> {
+            flat(p)
+                .iter()
+                .zip(flat(m))
+                .map(|(a, b)| (a - b) / (2.0 * h))
+                .collect()
+        };
+        let close = |t: &[f64], fd: &[f64], what: &str| {
+            let scale = fd.iter().fold(0.0f64, |s, x| s.max(x.abs()));
+            for (i, (a, b)) in t.iter().zip(fd).enumerate() {
+                assert!((a - b).abs() < 1e-7 * scale, "{what} entry {i}: {a} vs {b}");
+            }
+        };
+        let x = k.iter().map(|k| k * k).sum::<f64>();
         let base = at(k, v, vp);
-        for m in 0..2 {
+        let table = SeedTable::new::<H>(&coefs::<4>(x, u), &base, &k, &v);
+        for m in 0..C {
             let h = 1e-6 * 30.0;
             let (mut kp, mut km) = (k, k);
             kp[m] += h;
             km[m] -= h;
-            let fd: Vec<f64> = flat(&at(kp, v, vp))
-                .iter()
-                .zip(flat(&at(km, v, vp)))
-                .map(|(a, b)| (a - b) / (2.0 * h))
-                .collect();
-            let t = flat(&tangent_k(&SeedTable::new(&co4, k, v), &base, v, vp, m).d);
-            for (i, (a, b)) in t.iter().zip(&fd).enumerate() {
-                let scale = fd.iter().fold(0.0f64, |s, x| s.max(x.abs()));
-                assert!((a - b).abs() < 1e-7 * scale, "k{m} entry {i}: {a} vs {b}");
-            }
-            let (dv, dvp) = (1.0, 3.0);
-            let hv = 1e-6;
+            let fd = diff(&at(kp, v, vp), &at(km, v, vp), h);
+            close(
+                &flat(&tangent_k(&table, &base, &v, &vp, m).d),
+                &fd,
+                &format!("k{m}"),
+            );
+            let (dv, dvp, hv) = (1.0, 3.0, 1e-6);
             let (mut vpl, mut vmi, mut apl, mut ami) = (v, v, vp, vp);
             vpl[m] += hv * dv;
             vmi[m] -= hv * dv;
             apl[m] += hv * dvp;
             ami[m] -= hv * dvp;
-            let fd: Vec<f64> = flat(&at(k, vpl, apl))
-                .iter()
-                .zip(flat(&at(k, vmi, ami)))
-                .map(|(a, b)| (a - b) / (2.0 * hv))
-                .collect();
-            let t = flat(&tangent_v(&SeedTable::new(&co4, k, v), &base, v, m, dv, dvp).d);
-            for (i, (a, b)) in t.iter().zip(&fd).enumerate() {
-                let scale = fd.iter().fold(0.0f64, |s, x| s.max(x.abs()));
-                assert!((a - b).abs() < 1e-7 * scale, "v{m} entry {i}: {a} vs {b}");
-            }
+            let fd = diff(&at(k, vpl, apl), &at(k, vmi, ami), hv);
+            let t = flat(&tangent_v(&table, &base, &v, m, dv, dvp).d);
+            close(&t, &fd, &format!("v{m}"));
         }
+    }
+
+    // Reference: central differences of `local` in k and v (step 1e-6 relative), to 1e-7 of
+    // the quotient's largest entry (its own error is near 1e-9).
+    #[test]
+    fn tangents_match_differences_of_local() {
+        check_tangents::<2, Planar>([12.0, -30.0]);
+        check_tangents::<3, Spatial>([12.0, -30.0, 18.0]);
+        check_tangents::<3, Spatial>([0.0, 0.0, 0.0]);
     }
 }

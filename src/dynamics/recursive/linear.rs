@@ -19,17 +19,22 @@ const ALPHA: usize = 6;
 const ACC: usize = 9;
 const FC: usize = 12;
 
-/// `ds` to a segment's own loads: generalized forces (rows 0, 1), force (2..5), moment about
-/// its start (5..8).
-pub type OwnMap = SMatrix<f64, 8, TAN>;
-/// `ds` to a generalized-force pair.
-pub type RowMap = SMatrix<f64, 2, TAN>;
+/// `ds` to a segment's own loads.
+#[derive(Clone, Copy, Debug)]
+pub struct OwnMap<const C: usize> {
+    /// To its `C` generalized forces.
+    pub q: RowMap<C>,
+    /// To its force (rows 0..3) and moment about its start (3..6).
+    pub load: LoadMap,
+}
+/// `ds` to a segment's `C` generalized forces.
+pub type RowMap<const C: usize> = SMatrix<f64, C, TAN>;
 /// `ds` to a force and moment.
 pub type LoadMap = SMatrix<f64, 6, TAN>;
 /// Force and moment from beyond a segment's end (end frame) to the same at its start.
 pub type Pass = SMatrix<f64, 6, 6>;
 /// Force and moment from beyond a segment's end (end frame) to its generalized forces.
-pub type Proj = SMatrix<f64, 2, 6>;
+pub type Proj<const C: usize> = SMatrix<f64, C, 6>;
 
 /// `[v]x`, the matrix of `v x .`.
 #[inline]
@@ -52,12 +57,15 @@ fn acc_by_om(om0: &V3, p: &V3, pd: &V3) -> Matrix3<f64> {
 /// `df: [mass ([c1]x + [om0]x [p]x) + drag [p]x, -drag I, mass [p]x, -mass I]`,
 /// `dm: [inertia [orel]x, 0, -inertia I, 0]` (`c1 = om0 x p + 2 pd`), which project as in
 /// `Own::add`: `q_j += dP_j.df + g_j.dm`, `F += df`, `M += p x df + dm`.
-pub fn own_map<'a>(
+pub fn own_map<'a, const C: usize>(
     om0: &V3,
-    nodes: impl Iterator<Item = (&'a Point, f64, f64, f64)>,
-    contact: Option<&super::Local>,
-) -> OwnMap {
-    let mut a = OwnMap::zeros();
+    nodes: impl Iterator<Item = (&'a Point<C>, f64, f64, f64)>,
+    contact: Option<&super::Local<C>>,
+) -> OwnMap<C> {
+    let mut a = OwnMap {
+        q: RowMap::zeros(),
+        load: LoadMap::zeros(),
+    };
     let id = Matrix3::identity();
     for (pt, mass, drag, inertia) in nodes {
         let at = &pt.at;
@@ -65,32 +73,32 @@ pub fn own_map<'a>(
         let f_om = -acc_by_om(om0, &at.p, &at.pd) * mass + px * drag;
         let blocks_f = [f_om, -id * drag, px * mass, -id * mass];
         for (blk, f) in [OM, VEL, ALPHA, ACC].into_iter().zip(&blocks_f) {
-            let mut fb = a.fixed_view_mut::<3, 3>(2, blk);
+            let mut fb = a.load.fixed_view_mut::<3, 3>(0, blk);
             fb += f;
-            let mut mb = a.fixed_view_mut::<3, 3>(5, blk);
+            let mut mb = a.load.fixed_view_mut::<3, 3>(3, blk);
             mb += px * f;
-            for j in 0..2 {
-                let mut q = a.fixed_view_mut::<1, 3>(j, blk);
+            for j in 0..C {
+                let mut q = a.q.fixed_view_mut::<1, 3>(j, blk);
                 q += at.dp[j].transpose() * f;
             }
         }
         if inertia != 0.0 {
             let blocks_m = [skew(&at.orel) * inertia, -id * inertia];
             for (blk, m) in [OM, ALPHA].into_iter().zip(&blocks_m) {
-                let mut mb = a.fixed_view_mut::<3, 3>(5, blk);
+                let mut mb = a.load.fixed_view_mut::<3, 3>(3, blk);
                 mb += m;
-                for j in 0..2 {
-                    let mut q = a.fixed_view_mut::<1, 3>(j, blk);
-                    q += at.g(j).transpose() * m;
+                for j in 0..C {
+                    let mut q = a.q.fixed_view_mut::<1, 3>(j, blk);
+                    q += at.g[j].transpose() * m;
                 }
             }
         }
     }
     if let Some(at) = contact {
-        a.fixed_view_mut::<3, 3>(2, FC).copy_from(&id);
-        a.fixed_view_mut::<3, 3>(5, FC).copy_from(&skew(&at.p));
-        for j in 0..2 {
-            a.fixed_view_mut::<1, 3>(j, FC)
+        a.load.fixed_view_mut::<3, 3>(0, FC).copy_from(&id);
+        a.load.fixed_view_mut::<3, 3>(3, FC).copy_from(&skew(&at.p));
+        for j in 0..C {
+            a.q.fixed_view_mut::<1, 3>(j, FC)
                 .copy_from(&at.dp[j].transpose());
         }
     }
@@ -114,7 +122,7 @@ pub struct Carry {
 
 impl Carry {
     /// The carry map of a segment whose start turns at `om0` (rad/s).
-    pub fn new(om0: &V3, end: &End) -> Self {
+    pub fn new<const C: usize>(om0: &V3, end: &End<C>) -> Self {
         let at = &end.at;
         Carry {
             et: end.e.transpose(),
@@ -148,7 +156,7 @@ impl Carry {
 
 /// Force and moment from beyond the end to the segment's start:
 /// `(E fb, E mb + P(l) x E fb)`.
-pub fn pass_map(end: &End) -> Pass {
+pub fn pass_map<const C: usize>(end: &End<C>) -> Pass {
     let mut t = Pass::zeros();
     t.fixed_view_mut::<3, 3>(0, 0).copy_from(&end.e);
     t.fixed_view_mut::<3, 3>(3, 0)
@@ -159,13 +167,13 @@ pub fn pass_map(end: &End) -> Pass {
 
 /// Force and moment from beyond the end to the segment's generalized forces:
 /// `(E fb).dP_j(l) + (E mb).g_j(l)`.
-pub fn proj_map(end: &End) -> Proj {
-    let mut p = Proj::zeros();
-    for j in 0..2 {
+pub fn proj_map<const C: usize>(end: &End<C>) -> Proj<C> {
+    let mut p = Proj::<C>::zeros();
+    for j in 0..C {
         p.fixed_view_mut::<1, 3>(j, 0)
             .copy_from(&(end.at.dp[j].transpose() * end.e));
         p.fixed_view_mut::<1, 3>(j, 3)
-            .copy_from(&(end.at.g(j).transpose() * end.e));
+            .copy_from(&(end.at.g[j].transpose() * end.e));
     }
     p
 }
