@@ -27,6 +27,7 @@
 mod clock;
 mod coupling;
 mod haptic;
+mod lod;
 mod messages;
 #[allow(unsafe_code)]
 // libc (signals, thread priority) and an Xlib probe, each with a SAFETY comment
@@ -46,6 +47,7 @@ pub use self::coupling::{
     ToolSegment,
 };
 pub use self::haptic::{coefficients, HapticConfig, HapticLoop, TickReport, ToolMapping};
+pub use self::lod::{Bounds, Changes, Lod, LodConfig, LodError, StrandView, Sweep};
 pub use self::messages::{
     ContactCommand, ContactPoint, ControlState, Controls, FailureSignal, FixReport, SimCounters,
     SimFault, StrandFrame, ToolState,
