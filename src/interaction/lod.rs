@@ -142,13 +142,77 @@ pub struct Sweep {
     pub reach: f64,
 }
 
-/// What one strand looks like to the level of detail in a frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// What one strand looks like to the level of detail in a frame: spheres around consecutive
+/// pieces of its sampled centreline (a sphere around a whole 10 cm strand would be 5 cm in
+/// radius, and every neighbour would lie within it), and how fast it moves.
+#[derive(Debug, Clone, PartialEq)]
 pub struct StrandView {
-    /// Its bounding sphere at the frame's start.
-    pub bounds: Bounds,
+    /// A sphere around the whole strand (a quick rejection before the pieces).
+    pub whole: Bounds,
+    /// Spheres around its pieces, root to tip.
+    pub pieces: Vec<Bounds>,
     /// Largest speed of a centreline sample over the last frame (m/s); zero while asleep.
     pub speed: f64,
+}
+
+impl StrandView {
+    /// The view of a centreline sampled at `points` (m, root to tip), cut into pieces of
+    /// `per_piece` intervals (consecutive pieces share their end point), with the strand's
+    /// tube radius `tube` (m). `None` without points.
+    pub fn of(points: &[Vector3<f64>], per_piece: usize, tube: f64, speed: f64) -> Option<Self> {
+        let whole = Bounds::of(points.iter().copied(), tube)?;
+        let step = per_piece.max(1);
+        let pieces = (0..points.len().saturating_sub(1).max(1))
+            .step_by(step)
+            .filter_map(|k| {
+                let end = (k + step + 1).min(points.len());
+                Bounds::of(points[k..end].iter().copied(), tube)
+            })
+            .collect();
+        Some(StrandView {
+            whole,
+            pieces,
+            speed,
+        })
+    }
+
+    /// A view that is everywhere (a strand with no samples yet): it always wakes.
+    pub fn everywhere() -> Self {
+        let whole = Bounds {
+            centre: Vector3::zeros(),
+            radius: f64::INFINITY,
+        };
+        StrandView {
+            whole,
+            pieces: vec![whole],
+            speed: 0.0,
+        }
+    }
+
+    /// Whether some piece comes within `margin` (m) of the segment `a`-`b` thickened by
+    /// `reach`.
+    pub fn near_segment(
+        &self,
+        a: &Vector3<f64>,
+        b: &Vector3<f64>,
+        reach: f64,
+        margin: f64,
+    ) -> bool {
+        self.whole.gap_to_segment(a, b, reach) <= margin
+            && self
+                .pieces
+                .iter()
+                .any(|p| p.gap_to_segment(a, b, reach) <= margin)
+    }
+
+    /// Whether some piece of each comes within `margin` (m) of the other.
+    pub fn near(&self, other: &StrandView, margin: f64) -> bool {
+        self.whole.gap(&other.whole) <= margin
+            && self
+                .pieces
+                .iter()
+                .any(|p| other.pieces.iter().any(|o| p.gap(o) <= margin))
+    }
 }
 
 /// The awake set, updated once per frame.
@@ -196,6 +260,19 @@ impl Lod {
         self.awake.iter().filter(|&&a| a).count()
     }
 
+    /// Wakes strand `i` (the paper law's held strand, whatever its distance); returns whether
+    /// it was asleep.
+    pub fn wake(&mut self, i: usize) -> bool {
+        match self.awake.get_mut(i) {
+            Some(a) if !*a => {
+                *a = true;
+                self.calm[i] = 0.0;
+                true
+            }
+            _ => false,
+        }
+    }
+
     /// Wakes every strand (a reset, a hair type switch: all strands restart).
     pub fn wake_all(&mut self) {
         self.awake.fill(true);
@@ -233,10 +310,8 @@ impl Lod {
             }
             return changes;
         }
-        let gap_to_brush = |v: &StrandView| {
-            sweep.map_or(f64::INFINITY, |s| {
-                v.bounds.gap_to_segment(&s.from, &s.to, s.reach)
-            })
+        let near_brush = |v: &StrandView, margin: f64| {
+            sweep.is_some_and(|s| v.near_segment(&s.from, &s.to, s.reach, margin))
         };
         let c = self.config;
         let moving: Vec<usize> = (0..views.len())
@@ -245,7 +320,7 @@ impl Lod {
         let near_moving = |i: usize| {
             moving
                 .iter()
-                .any(|&j| j != i && views[i].bounds.gap(&views[j].bounds) <= c.wake_margin)
+                .any(|&j| j != i && views[i].near(&views[j], c.wake_margin))
         };
         for (i, v) in views.iter().enumerate() {
             if self.awake[i] {
@@ -254,15 +329,13 @@ impl Lod {
                 } else {
                     0.0
                 };
-                if self.calm[i] >= c.calm_time
-                    && gap_to_brush(v) > c.sleep_margin
-                    && !near_moving(i)
+                if self.calm[i] >= c.calm_time && !near_brush(v, c.sleep_margin) && !near_moving(i)
                 {
                     self.awake[i] = false;
                     self.calm[i] = 0.0;
                     changes.slept.push(i);
                 }
-            } else if gap_to_brush(v) <= c.wake_margin || near_moving(i) {
+            } else if near_brush(v, c.wake_margin) || near_moving(i) {
                 self.awake[i] = true;
                 self.calm[i] = 0.0;
                 changes.woke.push(i);
@@ -276,14 +349,11 @@ impl Lod {
 mod tests {
     use super::*;
 
+    /// A strand whose samples fill a sphere of radius 1 cm around (x, 0, 0) (two samples on a
+    /// diameter along z: one piece).
     fn view(x: f64, speed: f64) -> StrandView {
-        StrandView {
-            bounds: Bounds {
-                centre: Vector3::new(x, 0.0, 0.0),
-                radius: 0.01,
-            },
-            speed,
-        }
+        let pts = [Vector3::new(x, 0.0, 0.01), Vector3::new(x, 0.0, -0.01)];
+        StrandView::of(&pts, 1, 0.0, speed).unwrap()
     }
 
     fn sweep_at(x: f64) -> Sweep {
@@ -312,6 +382,33 @@ mod tests {
         let gap = b.gap_to_segment(&a, &c, 0.002);
         assert!((gap - (1.0 - 0.015 - b.radius - 0.002)).abs() < 1e-15);
         assert!(Bounds::of(std::iter::empty(), 0.0).is_none());
+    }
+
+    #[test]
+    fn pieces_tell_apart_long_strands_whose_whole_spheres_overlap() {
+        // Two straight 10 cm strands hanging 2 cm apart, sampled every 2.5 mm, cut into 1 cm
+        // pieces (radius 5 mm): their whole spheres (radius 5 cm) overlap, their pieces are
+        // 2 - 0.5 - 0.5 = 1 cm apart.
+        let strand = |x: f64| -> Vec<Vector3<f64>> {
+            (0..=40)
+                .map(|k| Vector3::new(x, 0.0, -0.0025 * k as f64))
+                .collect()
+        };
+        let a = StrandView::of(&strand(0.0), 4, 0.0, 0.0).unwrap();
+        let b = StrandView::of(&strand(0.02), 4, 0.0, 0.0).unwrap();
+        assert_eq!(a.pieces.len(), 10);
+        assert!(a.whole.gap(&b.whole) < 0.0);
+        assert!(!a.near(&b, 0.009));
+        assert!(a.near(&b, 0.011));
+        // A tooth along y level with the last piece's centre (z = -9.5 cm), 1.5 cm to the side:
+        // 1.5 - 0.5 = 1 cm from that piece, sqrt(1.5^2 + 1^2) - 0.5 = 1.3 cm from the next.
+        let (p, q) = (
+            Vector3::new(0.015, -0.01, -0.095),
+            Vector3::new(0.015, 0.01, -0.095),
+        );
+        assert!(a.near_segment(&p, &q, 0.0, 0.0101));
+        assert!(!a.near_segment(&p, &q, 0.0, 0.0099));
+        assert!(StrandView::everywhere().near(&a, 0.0));
     }
 
     #[test]

@@ -295,6 +295,9 @@ pub struct StrandFrame {
     pub counters: SimCounters,
     /// Name of the solver in use.
     pub solver: String,
+    /// Strands integrated in the last frame (the level of detail lets the others sleep at
+    /// rest).
+    pub awake: usize,
 }
 
 impl StrandFrame {
@@ -325,5 +328,6 @@ impl StrandFrame {
         self.fix_report.clone_from(&other.fix_report);
         self.counters = other.counters;
         self.solver.clone_from(&other.solver);
+        self.awake = other.awake;
     }
 }

@@ -9,6 +9,7 @@
 use super::coupling::{
     CoupledStrand, CouplingConfig, ForceLaw, StrandError, StrandShape, ToolReaction, ToolSegment,
 };
+use super::lod::{Lod, LodConfig, LodError, StrandView, Sweep};
 use super::messages::{
     ContactCommand, FailureSignal, FixReport, SimCounters, SimFault, StrandFrame,
 };
@@ -55,6 +56,10 @@ pub struct SimConfig {
     /// it: each frame would otherwise span the time the previous one took to compute, which
     /// grows without bound when the simulation runs below real time.
     pub max_frame: f64,
+    /// Level of detail: which strands sleep at rest while the brush is far
+    /// ([`LodConfig`]). The wisp simulates every strand (its strands all lie within the
+    /// brush's reach); a head sleeps most of them.
+    pub lod: LodConfig,
 }
 
 /// Default [`SimConfig::max_frame`]: ten nominal 2 ms frames.
@@ -73,6 +78,10 @@ impl Default for SimConfig {
             points_per_segment: 4,
             settle: true,
             max_frame: DEFAULT_MAX_FRAME,
+            lod: LodConfig {
+                everything: true,
+                ..LodConfig::default()
+            },
         }
     }
 }
@@ -97,6 +106,9 @@ pub enum SimError {
     /// [`SimConfig::max_frame`] is not a positive, finite time.
     #[error("max_frame = {0} s: must be finite and > 0")]
     MaxFrame(f64),
+    /// A level-of-detail option is out of range.
+    #[error(transparent)]
+    Lod(#[from] LodError),
     /// A strand could not be started.
     #[error("strand {strand}: {source}")]
     Strand {
@@ -155,6 +167,14 @@ pub struct SimLoop {
     /// Curvatures each published shape was sampled from (empty: resample).
     sampled: Vec<Vec<f64>>,
     versions: u64,
+    /// Which strands are integrated ([`SimConfig::lod`]).
+    lod: Lod,
+    /// Largest speed of each strand's samples over the last frame (m/s).
+    speeds: Vec<f64>,
+    /// Largest distance of a tooth's surface from the tool point (m).
+    brush_reach: f64,
+    /// Simulated time the last frame advanced (s).
+    last_advanced: f64,
 }
 
 impl SimLoop {
@@ -205,6 +225,10 @@ impl SimLoop {
             next_seq: 0,
             sampled: Vec::new(),
             versions: 0,
+            lod: Lod::new(config.lod, 0)?,
+            speeds: Vec::new(),
+            brush_reach: brush_reach(&config.brush),
+            last_advanced: 0.0,
             config,
         };
         // Settle every hair type now: a type switch mid-session then costs no statics solve
@@ -259,6 +283,12 @@ impl SimLoop {
         self.strands.get(i).map(|s| s.state())
     }
 
+    /// Whether strand `i` was integrated in the last frame ([`SimConfig::lod`]); `false` for an
+    /// index out of range.
+    pub fn is_awake(&self, i: usize) -> bool {
+        i < self.strands.len() && self.lod.is_awake(i)
+    }
+
     /// The latest command (what [`step`](Self::step) would use).
     pub fn peek_command(&mut self) -> ContactCommand {
         *self.commands.latest()
@@ -297,8 +327,10 @@ impl SimLoop {
         if advanced > 0.0 {
             let t0 = self.strand_time();
             self.frame.counters.slipped += behind - advanced;
+            failed |= self.update_lod(cmd, t0, advanced, stamp);
             failed |= self.integrate(cmd, t0, t0 + advanced, stamp);
         }
+        self.last_advanced = advanced;
         self.time = self.time.max(cmd.time);
         self.last = *cmd;
         self.frame.counters.frames += 1;
@@ -354,23 +386,29 @@ impl SimLoop {
         let fibres = self.config.wisp.fibres;
         let teeth: Vec<_> = (0..self.strands.len())
             .map(|i| {
+                // A sleeping strand is beyond the wake margin of the sweep: no tooth reaches it.
                 motion
                     .as_ref()
+                    .filter(|_| self.lod.is_awake(i))
                     .filter(|m| self.near(i, m, t0, t1, (x1 - x0).norm()))
                     .and_then(|m| self.outside_teeth(i, m, t0))
                     .map(|m| (params, m))
             })
             .collect();
         // The strands are independent within a frame: each on a core of its own.
+        let lod = &self.lod;
         let advanced: Vec<_> = self
             .strands
             .par_iter_mut()
             .zip(teeth)
-            .map(|(strand, teeth)| {
-                strand
+            .enumerate()
+            .filter(|(i, _)| lod.is_awake(*i))
+            .map(|(i, (strand, teeth))| {
+                let outcome = strand
                     .advance_teeth(t1, teeth)
                     .map(|()| strand.contacts())
-                    .map_err(|e| e.to_string())
+                    .map_err(|e| e.to_string());
+                (i, outcome)
             })
             .collect();
         let (advanced, any_failed) = self.take_outcomes(advanced, t1, stamp);
@@ -570,13 +608,15 @@ impl SimLoop {
         self.frame.reaction = None;
         let fibres = self.config.wisp.fibres;
         // The strands are independent within a frame: each on a core of its own.
+        let lod = &self.lod;
         let advanced: Vec<_> = self
             .strands
             .par_iter_mut()
             .enumerate()
+            .filter(|(i, _)| lod.is_awake(*i))
             .map(|(i, strand)| {
                 let tool = segment.filter(|(k, _)| *k == i).map(|(_, s)| s);
-                strand
+                let outcome = strand
                     .advance(t1, tool)
                     .and_then(|()| {
                         // The reaction in the frame's state: what the hand feels at this instant.
@@ -588,7 +628,8 @@ impl SimLoop {
                         Ok(reaction
                             .map(|r| (strand.force(), strand.local_model(r, fibres, t1 - t0))))
                     })
-                    .map_err(|e| e.to_string())
+                    .map_err(|e| e.to_string());
+                (i, outcome)
             })
             .collect();
         let (advanced, failed) = self.take_outcomes(advanced, t1, stamp);
@@ -599,18 +640,18 @@ impl SimLoop {
         failed
     }
 
-    /// The per-strand results of a frame that ended at `t1`: each failed strand is reported
-    /// ([`fail`](Self::fail)) and restarted at rest; returns the others' results with their
-    /// strand index, and whether one failed.
+    /// The per-strand results of a frame that ended at `t1`, each with its strand index: each
+    /// failed strand is reported ([`fail`](Self::fail)) and restarted at rest; returns the
+    /// others' results, and whether one failed.
     fn take_outcomes<T>(
         &mut self,
-        outcomes: Vec<Result<T, String>>,
+        outcomes: Vec<(usize, Result<T, String>)>,
         t1: f64,
         stamp: &mut dyn FnMut() -> f64,
     ) -> (Vec<(usize, T)>, bool) {
         let mut ok = Vec::new();
         let mut failed = false;
-        for (i, outcome) in outcomes.into_iter().enumerate() {
+        for (i, outcome) in outcomes {
             match outcome {
                 Ok(r) => ok.push((i, r)),
                 Err(e) => {
@@ -621,6 +662,71 @@ impl SimLoop {
             }
         }
         (ok, failed)
+    }
+
+    /// Decides which strands the frame from `t0` over `dt` (s) integrates ([`Lod::update`],
+    /// with the brush's sweep from the previous command's tool point to this one's) and
+    /// restarts each strand that wakes from its held state at `t0`; returns whether one
+    /// failed. The paper law's held strand is always awake.
+    fn update_lod(
+        &mut self,
+        cmd: &ContactCommand,
+        t0: f64,
+        dt: f64,
+        stamp: &mut dyn FnMut() -> f64,
+    ) -> bool {
+        if self.config.lod.everything {
+            return false;
+        }
+        let tube = ContactParams::for_hair(self.hair).strand_radius;
+        // Pieces of half a segment: about 5 mm for the wisp's and a head's 1 cm segments.
+        let per_piece = (self.config.points_per_segment / 2).max(1);
+        let views: Vec<StrandView> = self
+            .frame
+            .strands
+            .iter()
+            .zip(&self.speeds)
+            .map(|(shape, &speed)| {
+                let points: Vec<Vector3<f64>> = shape.points.iter().map(|p| p.coords).collect();
+                StrandView::of(&points, per_piece, tube, speed)
+                    .unwrap_or_else(StrandView::everywhere)
+            })
+            .collect();
+        let to = cmd.tool.position.coords;
+        let from = if self.last.seq == 0 {
+            to
+        } else {
+            self.last.tool.position.coords
+        };
+        let sweep = (from.iter().chain(to.iter()).all(|x| x.is_finite())).then_some(Sweep {
+            from,
+            to,
+            reach: self.brush_reach,
+        });
+        let mut woke = self.lod.update(dt, sweep.as_ref(), &views).woke;
+        if let Some(c) = cmd.contact.filter(|_| self.config.law == ForceLaw::Paper) {
+            if self.lod.wake(c.strand) {
+                woke.push(c.strand);
+            }
+        }
+        let mut failed = false;
+        for i in woke {
+            let (q, v) = {
+                let (q, v) = self.strands[i].state();
+                (q.to_vec(), v.to_vec())
+            };
+            match self.start_strand(i, t0, &q, Some(&v)) {
+                Ok(s) => {
+                    self.strands[i] = s;
+                    self.steps_seen[i] = [0; 3];
+                }
+                Err(e) => {
+                    failed = true;
+                    self.fail(i, t0, e.to_string(), stamp);
+                }
+            }
+        }
+        failed
     }
 
     /// Adds the IDA work of the frame to the counters; returns whether a counter could not be
@@ -692,6 +798,12 @@ impl SimLoop {
             .collect::<Result<_, _>>()?;
         self.steps_seen = vec![[0; 3]; self.strands.len()];
         self.sampled.clear();
+        self.speeds = vec![0.0; self.strands.len()];
+        self.lod = Lod::new(self.config.lod, self.strands.len())?;
+        if !self.config.settle {
+            // Released from the rest shape, not at an equilibrium: every strand moves.
+            self.lod.wake_all();
+        }
         self.frame.hair = Some(hair);
         self.frame.solver = self
             .strands
@@ -762,12 +874,14 @@ impl SimLoop {
             .strands
             .resize_with(self.strands.len(), StrandShape::default);
         self.sampled.resize_with(self.strands.len(), Vec::new);
-        for ((shape, strand), last) in self
+        self.speeds.resize(self.strands.len(), 0.0);
+        for (((shape, strand), last), speed) in self
             .frame
             .strands
             .iter_mut()
             .zip(&self.strands)
             .zip(&mut self.sampled)
+            .zip(&mut self.speeds)
         {
             let q = strand.state().0;
             // The shape depends on q only (and the wisp's fixed geometry). A strand at rest
@@ -779,13 +893,20 @@ impl SimLoop {
                     .zip(last.iter())
                     .any(|(a, b)| (a - b).abs() > 1e-12);
             if moved {
+                let before = std::mem::take(&mut shape.points);
                 shape.sample(strand.model(), q, per);
+                *speed = max_speed(&before, &shape.points, self.last_advanced);
                 self.versions += 1;
                 shape.version = self.versions;
                 last.clear();
                 last.extend_from_slice(q);
+            } else {
+                *speed = 0.0;
             }
         }
+        self.frame.awake = (0..self.strands.len())
+            .filter(|&i| self.lod.is_awake(i))
+            .count();
         self.frame.seq = self.next_seq;
         self.next_seq += 1;
         self.frame.time = self.time;
@@ -794,6 +915,29 @@ impl SimLoop {
             out.publish_with(|slot| slot.copy_from(&self.frame));
         }
     }
+}
+
+/// Largest distance of a tooth's surface from the tool point (m): the brush's reach around
+/// its path.
+fn brush_reach(brush: &Brush) -> f64 {
+    brush
+        .teeth
+        .iter()
+        .map(|c| c.a.coords.norm().max(c.b.coords.norm()) + c.radius)
+        .fold(0.0, f64::max)
+}
+
+/// Largest displacement between matching samples over `dt` (m/s); 0 when the samples do not
+/// match (a new model) or no time passed (a restart).
+fn max_speed(before: &[nalgebra::Point3<f64>], after: &[nalgebra::Point3<f64>], dt: f64) -> f64 {
+    if before.len() != after.len() || dt <= 0.0 {
+        return 0.0;
+    }
+    before
+        .iter()
+        .zip(after)
+        .map(|(a, b)| (b - a).norm() / dt)
+        .fold(0.0, f64::max)
 }
 
 impl SimCounters {
