@@ -179,7 +179,7 @@ fn golden(i: usize) -> f64 {
 /// area element to the sphere's), keeping the points in `region`. The lattice is the smallest
 /// that puts at least `count` points inside (bisection on its size); the few extra points are
 /// dropped at evenly spaced places, so the roots cover the whole region.
-fn root_directions(region: &Region, count: usize) -> Result<Vec<(f64, f64)>, HeadError> {
+pub(super) fn root_directions(region: &Region, count: usize) -> Result<Vec<(f64, f64)>, HeadError> {
     let inside = |m: usize| -> Vec<(f64, f64)> {
         (0..m)
             .map(|i| {
