@@ -4,7 +4,8 @@
 //! - [`HapticDevice`] is the one device trait; backends are [`DhdDevice`] (Force Dimension, vendor
 //!   library loaded at run time), [`SpaceMouse`] (HID 3D mouse, input only), [`VirtualDevice`]
 //!   (scripted strokes or externally driven), [`ReplayDevice`] (recorded session) and
-//!   [`RecordingDevice`] (test mock that logs every command).
+//!   [`RecordingDevice`] (test mock that logs every command); [`PositionOnly`] reads any of
+//!   them as position input with its actuators off.
 //! - [`SafeDevice`] wraps any backend; every force reaches a device through its [`ForceGuard`].
 //! - [`Brush`] + [`ContactTracker`] implement the stick / comb / detach state machine of
 //!   sec. 3.3, and [`haptic_force`] the law `F_hap = beta v_perp + f(gamma) v_par`.
@@ -26,6 +27,7 @@ mod force;
 mod hid;
 mod local_model;
 mod passivity;
+mod position_only;
 mod recording_device;
 mod safety;
 mod session;
@@ -48,6 +50,7 @@ pub use self::hid::{
 };
 pub use self::local_model::{in_series, positive_part};
 pub use self::passivity::{PassivityAction, PassivityController};
+pub use self::position_only::PositionOnly;
 pub use self::recording_device::{Command, CommandLog, RecordingDevice};
 pub use self::safety::{
     limit_damping, Fault, ForceGuard, ForceRequest, GuardConfig, GuardOutcome, GuardStats,
