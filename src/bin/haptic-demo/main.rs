@@ -1,10 +1,15 @@
 //! `haptic-demo`: comb virtual Super-Helix hair and feel the hair type.
 //!
-//! With a display: a window (mouse = virtual device unless a Force Dimension device is found).
+//! With a display: a 3D window driven by the device `--device` names (by default the Omega when
+//! its DHD library finds one, else the mouse).
 //! Without one, or with `--headless`: the scripted comb session over every hair type, with its
 //! table, force traces (CSV), plots and frames (PNG) in `--out`. `--record FILE` records a
 //! session, `--replay FILE` replays it and checks the forces sample for sample.
 
+mod camera;
+mod device;
+mod draw3d;
+mod hair_view;
 mod headless;
 mod raster;
 mod settings;
@@ -38,12 +43,24 @@ struct Cli {
     /// Replay a recorded session (headless) and check every force against the recording.
     #[arg(long, value_name = "FILE")]
     replay: Option<PathBuf>,
-    /// Window: save a screenshot (PNG) after --frames frames, then quit.
-    #[arg(long, value_name = "FILE", requires = "frames")]
+    /// Window: the device. `auto`: the Omega if found, else the mouse; `mouse`: the mouse drives
+    /// a virtual omega.3; `virtual`: scripted comb strokes; `omega`: a Force Dimension device
+    /// (DHD library); `hid`: a 3D mouse (input only); `position`: the Omega as position input,
+    /// force output off.
+    #[arg(long, value_enum, default_value_t = device::DeviceChoice::Auto)]
+    device: device::DeviceChoice,
+    /// Window: render strands drawn, interpolated from the simulated guides (0: the guides only).
+    #[arg(long, default_value_t = 400, value_parser = clap::value_parser!(u32).range(0..=100_000))]
+    render: u32,
+    /// Window: save a screenshot (PNG) when the window quits by --frames or --seconds.
+    #[arg(long, value_name = "FILE")]
     screenshot: Option<PathBuf>,
     /// Window: quit after this many frames.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
     frames: Option<u32>,
+    /// Window: quit at this session time (s).
+    #[arg(long, value_name = "S", value_parser = parse_seconds)]
+    seconds: Option<f64>,
     /// Strands in the wisp.
     #[arg(long, default_value_t = 7, value_parser = clap::value_parser!(u32).range(1..=200))]
     strands: u32,
@@ -84,6 +101,18 @@ fn parse_fibres(s: &str) -> Result<f64, String> {
         Ok(n)
     } else {
         Err(format!("{n} fibres per strand is outside 1..=1e6"))
+    }
+}
+
+fn parse_seconds(s: &str) -> Result<f64, String> {
+    let t: f64 = s
+        .trim()
+        .parse()
+        .map_err(|e| format!("`{s}` is not a number: {e}"))?;
+    if t.is_finite() && t > 0.0 && t <= 86_400.0 {
+        Ok(t)
+    } else {
+        Err(format!("{t} s is outside (0, 86400]"))
     }
 }
 
@@ -136,10 +165,17 @@ fn run(cli: &Cli) -> Result<(), String> {
     if let Some(file) = &cli.replay {
         return headless::replay(file, &cli.out, &config);
     }
+    if cli.screenshot.is_some() && cli.frames.is_none() && cli.seconds.is_none() {
+        return Err("--screenshot needs --frames or --seconds (when to take it)".to_owned());
+    }
     let window_wanted = !cli.headless && has_display();
+    let window_only = cli.screenshot.is_some()
+        || cli.frames.is_some()
+        || cli.seconds.is_some()
+        || cli.device != device::DeviceChoice::Auto;
     if !window_wanted {
-        if cli.screenshot.is_some() || cli.frames.is_some() {
-            return Err("--screenshot and --frames need a window: a display (DISPLAY or WAYLAND_DISPLAY) and no --headless; without one, try xvfb-run -a".to_owned());
+        if window_only {
+            return Err("--device, --screenshot, --frames and --seconds need a window: a display (DISPLAY or WAYLAND_DISPLAY) and no --headless; without one, try xvfb-run -a".to_owned());
         }
         if !cli.headless {
             println!("no display (DISPLAY and WAYLAND_DISPLAY are unset): running the scripted comb session headless");
@@ -148,16 +184,23 @@ fn run(cli: &Cli) -> Result<(), String> {
     }
     let opts = window::Options {
         config: config.clone(),
+        device: cli.device,
+        sources: device::Sources::default(),
+        render: cli.render as usize,
+        head: None,
         record: cli.record.clone(),
         screenshot: cli.screenshot.clone(),
         frames: cli.frames,
+        seconds: cli.seconds,
     };
     match window::run(opts) {
         Ok(()) => Ok(()),
         Err(window::WindowError::Failed(e)) => Err(e),
         Err(window::WindowError::NoWindow(why)) => {
-            if cli.screenshot.is_some() || cli.frames.is_some() {
-                return Err(format!("no window ({why}), so no screenshot"));
+            if window_only {
+                return Err(format!(
+                    "no window ({why}): --device, --screenshot, --frames and --seconds need one"
+                ));
             }
             println!("no window ({why}): running the scripted comb session headless");
             headless(cli, config)

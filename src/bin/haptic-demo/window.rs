@@ -1,30 +1,48 @@
-//! Window mode (macroquad): the wisp in front view with its twist, the brush, the contact and
-//! the force, a panel with the hair type, force and rates, and the keys of the demo. The mouse
-//! drives a virtual device when no Omega is attached.
+//! Window mode (macroquad): the hair in 3D under an orbit camera (right-drag orbits, the wheel
+//! zooms), shaded strands (render strands interpolated from the simulated guides, the guides
+//! as ribbons), the brush, its contacts and the force arrow, the scalp when the hair is a
+//! head's, and a panel with the device, hair type, controls, rates, the force and the window's
+//! own frame time. The device is chosen with `--device` ([`crate::device`]).
 
+use crate::camera::OrbitCamera;
+use crate::device::{self, DeviceChoice, Opened, Sources};
+use crate::draw3d::{self, ellipsoid_mesh, hair_ribbons, tube};
+use crate::hair_view::{HairView, Roots};
 use crate::headless::save_recording;
-use crate::raster::{hair_color, project, DEPTH_SHEAR};
-use hairhandle::haptics::{Brush, DhdDevice, HapticDevice, DETACH_BUTTON};
+use crate::raster::hair_color;
+use hairhandle::haptics::{closest_points_segments, Brush, Capsule, DETACH_BUTTON};
+use hairhandle::head::{Ellipsoid, Region};
 use hairhandle::interaction::{
-    os, pointer_device, BoxedDevice, ForceLaw, Interaction, InteractionConfig, PointerSample,
-    Publisher, SessionClock, ToolMapping,
+    os, ForceLaw, HapticView, Interaction, InteractionConfig, PointerSample, Publisher,
+    SessionClock, StrandFrame, ToolMapping,
 };
 use hairhandle::model::HairType;
 use macroquad::prelude::*;
 use nalgebra::Point3;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
+use std::time::Instant;
 
 /// Options of the window.
 pub struct Options {
     /// Session settings.
     pub config: InteractionConfig,
+    /// The device.
+    pub device: DeviceChoice,
+    /// Where device backends look.
+    pub sources: Sources,
+    /// Render strands drawn (0: the guides only).
+    pub render: usize,
+    /// The head the guides grow on; `None` for the wisp.
+    pub head: Option<(Ellipsoid, Region)>,
     /// Record the session to this file.
     pub record: Option<PathBuf>,
-    /// Save a screenshot here after `frames` frames, then quit.
+    /// Save a screenshot here when the window quits by `frames` or `seconds`.
     pub screenshot: Option<PathBuf>,
     /// Quit after this many frames.
     pub frames: Option<u32>,
+    /// Quit at this session time (s).
+    pub seconds: Option<f64>,
 }
 
 /// Why the window could not run.
@@ -35,52 +53,31 @@ pub enum WindowError {
     Failed(String),
 }
 
-/// Pixels per metre of the view, and the world point at its top-left corner.
-const SCALE: f32 = 5000.0;
-const X0: f64 = -0.07;
-const Z1: f64 = 0.03;
+/// Width (px) of the 3D view; the panel takes the rest of the window.
 const VIEW_W: f32 = 700.0;
-/// Comb depth (world y of the tool point, m): in the wisp (teeth cross its plane) or in front.
+/// Comb plane (m along the view from the camera's target): in the hair (the teeth cross the
+/// wisp's plane) while the left button is held, in front of it otherwise. The front view
+/// (yaw 0) gives the 2D window's depths exactly.
 const DEPTH_IN: f64 = -0.0075;
 const DEPTH_OUT: f64 = -0.040;
-
-fn px(p: &Point3<f64>) -> (f32, f32) {
-    let (x, z) = project(p);
-    (
-        ((x - X0) * SCALE as f64) as f32,
-        ((Z1 - z) * SCALE as f64) as f32,
-    )
-}
+/// Keys Q and E move the comb plane by this much (m), for hair that is not at the target.
+const DEPTH_STEP: f64 = 0.005;
+/// Force arrow length per newton (m/N), and its longest (m) (spikes of the contact law).
+const ARROW_PER_N: f64 = 0.08;
+const ARROW_MAX: f64 = 0.12;
+/// A tooth touches a strand when their axes are this much closer than the tooth radius (m):
+/// a hair's radius, 45 um.
+const TOUCH: f64 = 45e-6;
 
 fn color(c: plotters::style::RGBColor) -> Color {
     Color::from_rgba(c.0, c.1, c.2, 255)
 }
 
-/// Opens the Omega if there is one, else a mouse-driven virtual device; says which.
-fn open_device() -> (
-    BoxedDevice,
-    Option<Publisher<Option<PointerSample>>>,
-    SessionClock,
-) {
-    match DhdDevice::open() {
-        Ok(d) => {
-            println!(
-                "device: {} via {}",
-                d.info().name,
-                d.library_path().display()
-            );
-            (Box::new(d), None, SessionClock::start())
-        }
-        Err(e) => {
-            println!("device: no Force Dimension device ({e}); the mouse drives a virtual device");
-            let (tx, dev) = pointer_device();
-            let clock = dev.clock();
-            (Box::new(dev), Some(tx), clock)
-        }
-    }
+fn v3(p: &Point3<f64>) -> Vec3 {
+    vec3(p.x as f32, p.y as f32, p.z as f32)
 }
 
-/// Runs the window until Esc, the window is closed, `frames` frames, or Ctrl-C.
+/// Runs the window until Esc, the window is closed, `frames` frames, `seconds`, or Ctrl-C.
 pub fn run(opts: Options) -> Result<(), WindowError> {
     if std::env::var_os("DISPLAY").is_some_and(|d| !d.is_empty()) {
         os::x11_display_opens().map_err(|e| {
@@ -90,18 +87,42 @@ pub fn run(opts: Options) -> Result<(), WindowError> {
             ))
         })?;
     }
-    let (device, pointer, clock) = open_device();
     let mut config = opts.config.clone();
+    let Opened {
+        device,
+        pointer,
+        clock,
+        label,
+    } = device::open(
+        opts.device,
+        &opts.sources,
+        config.sim.hair,
+        &config.haptic.mapping,
+        config.period,
+    )
+    .map_err(WindowError::Failed)?;
+    println!("device: {label}");
     config.record = opts.record.is_some();
     let interaction = Interaction::start(device, &config, None)
         .map_err(|e| WindowError::Failed(e.to_string()))?;
     let result: Arc<Mutex<Option<Result<(), String>>>> = Arc::new(Mutex::new(None));
     let out = result.clone();
-    let conf = macroquad::window::Conf {
-        window_title: "hairhandle: haptic hairstyling".to_owned(),
-        window_width: 1100,
-        window_height: 760,
+    let conf = macroquad::conf::Conf {
+        miniquad_conf: macroquad::window::Conf {
+            window_title: "hairhandle: haptic hairstyling".to_owned(),
+            window_width: 1100,
+            window_height: 760,
+            ..Default::default()
+        },
+        // Room for the hair's meshes in one draw call each (draw3d::MAX_MESH_*).
+        draw_call_vertex_capacity: draw3d::MAX_MESH_VERTICES + 1,
+        draw_call_index_capacity: draw3d::MAX_MESH_INDICES + 1,
         ..Default::default()
+    };
+    let roots = match opts.head {
+        Some((scalp, region)) => Roots::Head { scalp, region },
+        // The wisp's strands stand for 1e4 fibres each over a few mm: 3 mm deep.
+        None => Roots::Row { half_depth: 0.0015 },
     };
     let ui = Ui {
         interaction: Some(interaction),
@@ -110,9 +131,14 @@ pub fn run(opts: Options) -> Result<(), WindowError> {
         mapping: config.haptic.mapping,
         brush: config.haptic.brush.clone(),
         config,
+        device_label: label,
         opts_record: opts.record,
         screenshot: opts.screenshot,
         frames: opts.frames,
+        seconds: opts.seconds,
+        hair: HairView::new(roots, opts.render),
+        camera: None,
+        timing: Timing::default(),
     };
     let ran = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         macroquad::Window::from_config(conf, async move {
@@ -137,14 +163,73 @@ struct Ui {
     mapping: ToolMapping,
     brush: Brush,
     config: InteractionConfig,
+    device_label: String,
     opts_record: Option<PathBuf>,
     screenshot: Option<PathBuf>,
     frames: Option<u32>,
+    seconds: Option<f64>,
+    hair: HairView,
+    camera: Option<OrbitCamera>,
+    timing: Timing,
+}
+
+/// The window's own cost, per frame (s): the whole frame (what the user sees as the rate),
+/// the drawing calls on the CPU, and the render strands' interpolation.
+#[derive(Default)]
+struct Timing {
+    frame: Vec<f64>,
+    draw: Vec<f64>,
+    interpolate: Vec<f64>,
+    last: Option<Instant>,
+}
+
+fn median_and_p99(v: &[f64]) -> (f64, f64) {
+    if v.is_empty() {
+        return (0.0, 0.0);
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let at = |q: f64| s[((s.len() - 1) as f64 * q).round() as usize];
+    (at(0.5), at(0.99))
+}
+
+impl Timing {
+    /// The last `n` frames' values of `v`.
+    fn recent(v: &[f64], n: usize) -> &[f64] {
+        &v[v.len().saturating_sub(n)..]
+    }
+
+    fn summary(&self) -> String {
+        let ms = |v: &[f64]| {
+            let (m, p) = median_and_p99(v);
+            format!("median {:.1} ms, p99 {:.1} ms", m * 1e3, p * 1e3)
+        };
+        format!(
+            "window: {} frames; frame {}; drawing (CPU) {}; render strands {}",
+            self.frame.len() + 1,
+            ms(&self.frame),
+            ms(&self.draw),
+            ms(&self.interpolate)
+        )
+    }
+}
+
+/// The comb plane's depth and the pointer's state across frames.
+struct Pointer {
+    depth: f64,
+    offset: f64,
+    last_world: Option<Point3<f64>>,
+    drag_from: Option<(f32, f32)>,
 }
 
 impl Ui {
     async fn run(mut self) -> Result<(), String> {
-        let mut depth = DEPTH_OUT;
+        let mut pointer = Pointer {
+            depth: DEPTH_OUT,
+            offset: 0.0,
+            last_world: None,
+            drag_from: None,
+        };
         let mut drawn = 0u32;
         let mut rates = Rates::default();
         let result = loop {
@@ -154,58 +239,20 @@ impl Ui {
             if is_key_pressed(KeyCode::Escape) || os::interrupted() || interaction.finished() {
                 break Ok(());
             }
-            let controls = interaction.controls();
-            let keys = [
-                (KeyCode::Key1, HairType::H1),
-                (KeyCode::Key2, HairType::H2),
-                (KeyCode::Key3, HairType::GA1),
-                (KeyCode::Key4, HairType::GC3),
-            ];
-            for (k, h) in keys {
-                if is_key_pressed(k) {
-                    controls.set_hair(h);
-                }
+            let session = interaction.clock();
+            keys(interaction);
+            self.input(&mut pointer);
+            let started = Instant::now();
+            self.draw(&mut rates, pointer.offset);
+            self.timing.draw.push(started.elapsed().as_secs_f64());
+            let now = Instant::now();
+            if let Some(t) = self.timing.last.replace(now) {
+                self.timing.frame.push((now - t).as_secs_f64());
             }
-            if is_key_pressed(KeyCode::D) {
-                controls.request_detach();
-            }
-            if is_key_pressed(KeyCode::R) {
-                controls.request_reset();
-            }
-            if is_key_pressed(KeyCode::F) {
-                controls.request_fix();
-            }
-            // Mouse: position in the view plane; left button pushes the comb into the wisp
-            // (eased over ~80 ms so the depth change is not a velocity spike).
-            let (mx, my) = mouse_position();
-            let target = if is_mouse_button_down(MouseButton::Left) {
-                DEPTH_IN
-            } else {
-                DEPTH_OUT
-            };
-            depth += (target - depth) * (get_frame_time() as f64 / 0.08).min(1.0);
-            // The pointer moves the tool in the projected plane at the current depth.
-            let (sx, sz) = (X0 + mx as f64 / SCALE as f64, Z1 - my as f64 / SCALE as f64);
-            let world = Point3::new(
-                sx - DEPTH_SHEAR.0 * depth,
-                depth,
-                sz - DEPTH_SHEAR.1 * depth,
-            );
-            let buttons = if is_mouse_button_down(MouseButton::Right) {
-                DETACH_BUTTON
-            } else {
-                0
-            };
-            if let Some(tx) = self.pointer.as_mut() {
-                tx.publish(Some(PointerSample {
-                    time: self.clock.now(),
-                    position: self.mapping.to_device(&world),
-                    buttons,
-                }));
-            }
-            self.draw(&mut rates);
             drawn += 1;
-            if self.frames.is_some_and(|n| drawn >= n) {
+            let by_frames = self.frames.is_some_and(|n| drawn >= n);
+            let by_time = self.seconds.is_some_and(|s| session.now() >= s);
+            if by_frames || by_time {
                 if let Some(path) = &self.screenshot {
                     // export_png panics on a write error: check the path first.
                     std::fs::File::create(path)
@@ -217,7 +264,65 @@ impl Ui {
             }
             next_frame().await;
         };
+        println!("{}", self.timing.summary());
         self.finish().and(result)
+    }
+
+    /// Mouse: right-drag orbits, the wheel zooms; over the view the pointer moves the tool in
+    /// the comb plane (facing the camera), the left button pushes the comb into the hair
+    /// (eased over ~80 ms so the depth change is not a velocity spike) and the middle button
+    /// detaches. Q and E move the comb plane away from or towards the camera.
+    fn input(&mut self, p: &mut Pointer) {
+        let (mx, my) = mouse_position();
+        let h = screen_height() as f64;
+        if let Some(cam) = self.camera.as_mut() {
+            if is_mouse_button_down(MouseButton::Right) {
+                if let Some((x0, y0)) = p.drag_from {
+                    cam.orbit((mx - x0) as f64, (my - y0) as f64);
+                }
+                p.drag_from = Some((mx, my));
+            } else {
+                p.drag_from = None;
+            }
+            let (_, wheel) = mouse_wheel();
+            if wheel != 0.0 {
+                cam.zoom(wheel.signum() as f64);
+            }
+        }
+        if is_key_pressed(KeyCode::Q) {
+            p.offset += DEPTH_STEP;
+        }
+        if is_key_pressed(KeyCode::E) {
+            p.offset -= DEPTH_STEP;
+        }
+        let target = if is_mouse_button_down(MouseButton::Left) {
+            DEPTH_IN
+        } else {
+            DEPTH_OUT
+        };
+        p.depth += (target - p.depth) * (get_frame_time() as f64 / 0.08).min(1.0);
+        let (Some(cam), Some(tx)) = (self.camera.as_ref(), self.pointer.as_mut()) else {
+            return;
+        };
+        // The tool stays where it was while the camera turns (the plane turns with it).
+        let world = if p.drag_from.is_some() {
+            p.last_world
+        } else {
+            let x = mx.clamp(0.0, VIEW_W) as f64;
+            Some(cam.pointer_on_plane(x, my as f64, VIEW_W as f64, h, p.depth + p.offset))
+        };
+        let Some(world) = world else { return };
+        p.last_world = Some(world);
+        let buttons = if is_mouse_button_down(MouseButton::Middle) {
+            DETACH_BUTTON
+        } else {
+            0
+        };
+        tx.publish(Some(PointerSample {
+            time: self.clock.now(),
+            position: self.mapping.to_device(&world),
+            buttons,
+        }));
     }
 
     fn finish(&mut self) -> Result<(), String> {
@@ -246,66 +351,158 @@ impl Ui {
         Ok(())
     }
 
-    fn draw(&mut self, rates: &mut Rates) {
+    fn draw(&mut self, rates: &mut Rates, offset: f64) {
         let Some(interaction) = self.interaction.as_mut() else {
             return;
         };
-        let device = interaction.device_name().to_owned();
         let view = interaction.view().clone();
         let frame = interaction.frame().clone();
         let wall = interaction.clock().now();
         rates.update(wall, &frame.counters);
+        if self.camera.is_none() {
+            if let Some(c) = HairView::centre(&frame.strands) {
+                let size = frame
+                    .strands
+                    .iter()
+                    .flat_map(|s| s.points.iter())
+                    .map(|p| (p - c).norm())
+                    .fold(0.0, f64::max);
+                self.camera = Some(OrbitCamera::new(c, 4.5 * size.max(0.02)));
+            }
+        }
+        self.hair.update(&frame.strands);
+        self.timing.interpolate.push(self.hair.interpolate_s);
 
         clear_background(Color::from_rgba(24, 28, 36, 255));
-        let (a, b) = (
-            px(&Point3::new(-0.03, 0.0, 0.0)),
-            px(&Point3::new(0.03, 0.0, 0.0)),
-        );
-        draw_line(a.0, a.1, b.0, b.1, 4.0, GRAY);
         let hair = frame.hair.unwrap_or(view.hair);
+        let overlay = self
+            .camera
+            .map(|cam| (cam, self.draw_scene(&cam, &frame, &view, hair)));
+        set_default_camera();
+        if let Some((cam, o)) = overlay {
+            self.overlay(&cam, &o, view.felt.norm());
+        }
+        self.panel(&frame, &view, hair, rates, offset);
+    }
+
+    /// Draws the 3D view; returns what goes over it.
+    fn draw_scene(
+        &self,
+        cam: &OrbitCamera,
+        frame: &StrandFrame,
+        view: &HapticView,
+        hair: HairType,
+    ) -> Overlay {
+        let h = screen_height();
+        let b = cam.basis();
+        set_camera(&Camera3D {
+            position: v3(&b.eye),
+            target: v3(&cam.target),
+            up: vec3(0.0, 0.0, 1.0),
+            fovy: cam.fovy as f32,
+            aspect: Some(VIEW_W / h),
+            viewport: Some((0, 0, VIEW_W as i32, h as i32)),
+            z_near: 0.002,
+            z_far: 20.0,
+            ..Default::default()
+        });
+        let light = draw3d::light_for(&b);
+        if let Some(scalp) = self.hair.scalp() {
+            draw_mesh(&ellipsoid_mesh(
+                scalp,
+                Color::from_rgba(222, 190, 165, 255),
+                &light,
+            ));
+        }
         let strand = color(hair_color(hair));
-        let tick = Color::from_rgba(90, 150, 255, 255);
-        for s in &frame.strands {
-            for w in s.points.windows(2) {
-                let (p, q) = (px(&w[0]), px(&w[1]));
-                draw_line(p.0, p.1, q.0, q.1, 2.5, strand);
-            }
-            for (p, n1) in s.points.iter().zip(&s.normals) {
-                let (p0, p1) = (px(p), px(&(p + n1 * 0.002)));
-                draw_line(p0.0, p0.1, p1.0, p1.1, 1.0, tick);
-            }
-        }
-        let handle = self.brush.handle.transformed(&view.pose);
-        let (h0, h1) = (px(&handle.a), px(&handle.b));
-        let in_wisp = view.tool.position.y > 0.5 * (DEPTH_IN + DEPTH_OUT);
-        let brush_color = if in_wisp {
-            Color::from_rgba(200, 200, 210, 255)
+        let px = cam.pixel_at_target(h as f64);
+        hair_ribbons(self.hair.strands.iter(), px, strand, true, &b, cam.distance);
+        // The simulated guides, wider and brighter among the render strands.
+        let guides = frame.strands.iter().map(|s| s.points.as_slice());
+        let (width, guide) = if self.hair.count() > 0 {
+            (2.0, draw3d::scaled(strand, 1.3))
         } else {
-            Color::from_rgba(110, 110, 120, 255)
+            (2.5, strand)
         };
-        draw_line(
-            h0.0,
-            h0.1,
-            h1.0,
-            h1.1,
-            (2.0 * handle.radius * SCALE as f64) as f32,
-            brush_color,
-        );
-        for t in self.brush.teeth_at(&view.pose) {
-            let (p, q) = (px(&t.a), px(&t.b));
-            let r = (t.radius * SCALE as f64) as f32;
-            draw_line(p.0, p.1, q.0, q.1, 2.0 * r, brush_color);
-            draw_circle(q.0, q.1, r, brush_color);
-        }
-        if let Some(c) = view.contact {
-            let p = px(&c.point);
-            draw_circle(p.0, p.1, 5.0, GREEN);
-            let q = px(&(c.point + view.felt * 0.08));
-            draw_line(p.0, p.1, q.0, q.1, 3.0, RED);
-            draw_circle(q.0, q.1, 4.0, RED);
+        hair_ribbons(guides, width * px, guide, false, &b, cam.distance);
+        if frame.strands.len() <= 50 {
+            // The major axes n1 show the twist of the few strands of a wisp.
+            let tick = Color::from_rgba(90, 150, 255, 255);
+            for s in &frame.strands {
+                for (p, n1) in s.points.iter().zip(&s.normals) {
+                    draw_line_3d(v3(p), v3(&(p + n1 * 0.002)), tick);
+                }
+            }
         }
 
-        // Panel.
+        let touching = view.contact.is_some() || frame.reaction.is_some();
+        let grey = if touching { 210 } else { 130 };
+        let brush = Color::from_rgba(grey, grey, grey + 10, 255);
+        let handle = self.brush.handle.transformed(&view.pose);
+        tube(
+            &handle.a,
+            &handle.b,
+            handle.radius,
+            handle.radius,
+            brush,
+            &light,
+        );
+        let teeth: Vec<Capsule> = self.brush.teeth_at(&view.pose).collect();
+        for t in &teeth {
+            tube(&t.a, &t.b, t.radius, t.radius, brush, &light);
+            draw_sphere(v3(&t.b), t.radius as f32, None, brush);
+        }
+        Overlay {
+            touches: touch_points(&teeth, frame),
+            contact: view.contact.map(|c| c.point),
+            arrow: arrow_of(view),
+        }
+    }
+
+    /// Contacts and the force arrow over the 3D view (not hidden by the hair they act in).
+    fn overlay(&self, cam: &OrbitCamera, o: &Overlay, felt: f64) {
+        let h = screen_height() as f64;
+        let at = |p: &Point3<f64>| {
+            cam.project(p, VIEW_W as f64, h)
+                .map(|(x, y)| (x as f32, y as f32))
+        };
+        let touch = Color::from_rgba(255, 170, 40, 255);
+        for p in o.touches.iter().filter_map(at) {
+            draw_circle(p.0, p.1, 2.5, touch);
+        }
+        if let Some(p) = o.contact.as_ref().and_then(at) {
+            draw_circle(p.0, p.1, 5.0, GREEN);
+        }
+        let Some((from, to)) = o.arrow else { return };
+        let (Some(a), Some(b)) = (at(&from), at(&to)) else {
+            return;
+        };
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let len = (dx * dx + dy * dy).sqrt();
+        if len > 1.0 {
+            // Shaft to the head's base, then the head: 12 px long, 10 px wide.
+            let (ux, uy) = (dx / len, dy / len);
+            let head = len.min(12.0);
+            let base = (b.0 - ux * head, b.1 - uy * head);
+            draw_line(a.0, a.1, base.0, base.1, 3.0, RED);
+            draw_triangle(
+                vec2(b.0, b.1),
+                vec2(base.0 - uy * 5.0, base.1 + ux * 5.0),
+                vec2(base.0 + uy * 5.0, base.1 - ux * 5.0),
+                RED,
+            );
+        }
+        draw_text(format!("{felt:.2} N"), b.0 + 8.0, b.1, 20.0, RED);
+    }
+
+    fn panel(
+        &self,
+        frame: &StrandFrame,
+        view: &HapticView,
+        hair: HairType,
+        rates: &Rates,
+        offset: f64,
+    ) {
         draw_rectangle(
             VIEW_W,
             0.0,
@@ -319,10 +516,10 @@ impl Ui {
             None => "none".to_owned(),
             Some(f) => format!("{f:?}: force off (R resets)"),
         };
+        let ms = |v: &[f64]| median_and_p99(Timing::recent(v, 120)).0 * 1e3;
         let lines = [
             "hairhandle: haptic hairstyling".to_owned(),
-            format!("device: {device}"),
-            String::new(),
+            format!("device {}", self.device_label),
             format!("hair: {}   (keys 1-4: H1 H2 GA1 GC3)", hair.name()),
             format!(
                 "  EI {:.2e} N m2, friction {:.3} cN{}",
@@ -342,17 +539,23 @@ impl Ui {
                 "  wisp scale {:.0} fibres/strand, law: {}",
                 self.config.sim.wisp.fibres,
                 match self.config.sim.law {
-                    ForceLaw::Paper => "paper (relative velocity)",
-                    ForceLaw::Contact => "contact (teeth, penalty + friction)",
+                    ForceLaw::Paper => "paper",
+                    ForceLaw::Contact => "contact",
                 }
             ),
-            format!("  model {}", self.config.sim.wisp.model),
+            format!(
+                "  {} guides ({}), {} render strands",
+                frame.strands.len(),
+                self.config.sim.wisp.model,
+                self.hair.count()
+            ),
             String::new(),
             format!("force |F| {:.3} N", view.felt.norm()),
             format!("  across {perp:.3} N, along {par:.3} N"),
-            match view.contact {
-                Some(c) => format!("contact: strand {} at s = {:.1} mm", c.strand, c.s * 1e3),
-                None => "contact: free".to_owned(),
+            match (view.contact, frame.reaction) {
+                (Some(c), _) => format!("contact: strand {} at s = {:.1} mm", c.strand, c.s * 1e3),
+                (None, Some(r)) => format!("contact: {} tooth contacts", r.contacts),
+                (None, None) => "contact: free".to_owned(),
             },
             format!("fault: {fault}"),
             String::new(),
@@ -365,10 +568,9 @@ impl Ui {
                     ""
                 }
             ),
-            format!("  period error p99 {:.0} us,", view.jitter.p99_us),
             format!(
-                "  median {:.0} us, max {:.0} us",
-                view.jitter.median_us, view.jitter.max_us
+                "  period error median {:.0}, p99 {:.0} us",
+                view.jitter.median_us, view.jitter.p99_us
             ),
             format!(
                 "simulation: {:.0} frames/s, RTF {:.2}",
@@ -385,16 +587,93 @@ impl Ui {
                 None => "style: not fixed yet".to_owned(),
                 Some(r) => format!("style: {} fixed, {} unstable", r.fixed, r.refused.len()),
             },
+            format!(
+                "window: frame {:.1} ms (draw {:.1}, render {:.1})",
+                ms(&self.timing.frame),
+                ms(&self.timing.draw),
+                ms(&self.timing.interpolate)
+            ),
             String::new(),
-            "mouse: hold left button to comb,".to_owned(),
-            "  right button detaches".to_owned(),
-            "keys: D detach, R reset,".to_owned(),
-            "  F fix hairstyle, Esc quit".to_owned(),
+            "mouse: left button combs, middle detaches,".to_owned(),
+            "  right-drag orbits, wheel zooms".to_owned(),
+            format!("keys: Q/E comb plane ({:+.0} mm), D detach,", offset * 1e3),
+            "  R reset, F fix hairstyle, Esc quit".to_owned(),
         ];
-        for (i, line) in lines.iter().enumerate() {
-            draw_text(line, VIEW_W + 14.0, 28.0 + 24.0 * i as f32, 20.0, WHITE);
+        let mut y = 26.0;
+        for line in &lines {
+            draw_text(line, VIEW_W + 12.0, y, 19.0, WHITE);
+            y += if line.is_empty() { 10.0 } else { 22.0 };
+        }
+        if let Some(problem) = &self.hair.problem {
+            draw_text(problem, VIEW_W + 12.0, y + 10.0, 16.0, ORANGE);
         }
     }
+}
+
+/// What is drawn over the 3D view (m, world).
+struct Overlay {
+    touches: Vec<Point3<f64>>,
+    contact: Option<Point3<f64>>,
+    arrow: Option<(Point3<f64>, Point3<f64>)>,
+}
+
+/// The force the hand feels as an arrow from the tracked contact (or, under the contact law
+/// without one, from the tool point), `ARROW_PER_N` long per newton up to `ARROW_MAX`.
+fn arrow_of(view: &HapticView) -> Option<(Point3<f64>, Point3<f64>)> {
+    let from = match view.contact {
+        Some(c) => c.point,
+        None if view.felt.norm() > 1e-4 => view.tool.position,
+        None => return None,
+    };
+    let mut d = view.felt * ARROW_PER_N;
+    if d.norm() > ARROW_MAX {
+        d *= ARROW_MAX / d.norm();
+    }
+    Some((from, from + d))
+}
+
+/// Hair type keys and the demo's requests.
+fn keys(interaction: &Interaction) {
+    let controls = interaction.controls();
+    let keys = [
+        (KeyCode::Key1, HairType::H1),
+        (KeyCode::Key2, HairType::H2),
+        (KeyCode::Key3, HairType::GA1),
+        (KeyCode::Key4, HairType::GC3),
+    ];
+    for (k, h) in keys {
+        if is_key_pressed(k) {
+            controls.set_hair(h);
+        }
+    }
+    if is_key_pressed(KeyCode::D) {
+        controls.request_detach();
+    }
+    if is_key_pressed(KeyCode::R) {
+        controls.request_reset();
+    }
+    if is_key_pressed(KeyCode::F) {
+        controls.request_fix();
+    }
+}
+
+/// Points of guide segments within a tooth's radius (plus a hair's) of its axis.
+fn touch_points(teeth: &[Capsule], frame: &StrandFrame) -> Vec<Point3<f64>> {
+    let mut out = Vec::new();
+    for t in teeth {
+        let reach = t.radius + TOUCH;
+        for s in &frame.strands {
+            for w in s.points.windows(2) {
+                let (u, v) = closest_points_segments(&t.a, &t.b, &w[0], &w[1]);
+                let on_tooth = t.a + (t.b - t.a) * u;
+                let on_strand = w[0] + (w[1] - w[0]) * v;
+                if (on_tooth - on_strand).norm() < reach {
+                    out.push(on_strand);
+                }
+            }
+        }
+    }
+    out
 }
 
 impl Drop for Ui {
