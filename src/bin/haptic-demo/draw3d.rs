@@ -50,26 +50,11 @@ fn fibre_light(t: &Vector3<f64>, light: &Vector3<f64>) -> f32 {
     AMBIENT + (1.0 - AMBIENT) * (1.0 - c * c).max(0.0).sqrt() as f32
 }
 
-/// Shaded colour of a fibre segment `p`-`q` of colour `base`.
-fn fibre_colour(
-    base: Color,
-    p: &Point3<f64>,
-    q: &Point3<f64>,
-    b: &Basis,
-    target_distance: f64,
-    light: &Vector3<f64>,
-) -> Color {
-    let t = (q - p).try_normalize(1e-15).unwrap_or_else(Vector3::z);
-    let mid = nalgebra::center(p, q);
-    scaled(
-        base,
-        fibre_light(&t, light) * depth_cue(b, target_distance, &mid),
-    )
-}
-
-/// Each polyline as a ribbon `width` (m) wide facing the camera, shaded per segment, in
-/// meshes of up to [`MAX_MESH_VERTICES`]: a few draw calls for thousands of strands (one
-/// call per segment, as `draw_line_3d` makes, costs more on the CPU than the geometry).
+/// Each polyline as a ribbon `width` (m) wide facing the camera, two vertices per point
+/// (shared by the segments on either side, shaded by the point's tangent), in meshes of up to
+/// [`MAX_MESH_VERTICES`]: a few draw calls for thousands of strands (one call per segment, as
+/// `draw_line_3d` makes, costs more on the CPU than the geometry).
+///
 /// With `vary`, strand `i`'s colour is scaled by a factor in [0.75, 1.05] from the
 /// golden-ratio sequence, so that neighbouring render strands read as separate fibres.
 pub fn hair_ribbons<'a>(
@@ -87,33 +72,42 @@ pub fn hair_ribbons<'a>(
         texture: None,
     };
     for (i, s) in strands.enumerate() {
+        let n = s.len();
+        if n < 2 {
+            continue;
+        }
+        if mesh.vertices.len() + 2 * n > MAX_MESH_VERTICES
+            || mesh.indices.len() + 6 * n > MAX_MESH_INDICES
+        {
+            draw_mesh(&mesh);
+            mesh.vertices.clear();
+            mesh.indices.clear();
+        }
         let base = if vary {
             scaled(base, 0.75 + 0.3 * (i as f32 * 0.618_034).fract())
         } else {
             base
         };
-        for w in s.windows(2) {
-            if mesh.vertices.len() + 4 > MAX_MESH_VERTICES
-                || mesh.indices.len() + 6 > MAX_MESH_INDICES
-            {
-                draw_mesh(&mesh);
-                mesh.vertices.clear();
-                mesh.indices.clear();
-            }
-            let (p, q) = (w[0], w[1]);
-            let side = (q - p)
-                .cross(&b.forward)
+        let first = mesh.vertices.len() as u16;
+        for (j, p) in s.iter().enumerate() {
+            // The tangent over the neighbouring points (one-sided at the ends).
+            let t = (s[(j + 1).min(n - 1)] - s[j.saturating_sub(1)])
                 .try_normalize(1e-15)
-                .unwrap_or(b.right)
-                * (0.5 * width);
-            let c = fibre_colour(base, &p, &q, b, target_distance, &light);
-            let i = mesh.vertices.len() as u16;
-            for corner in [p - side, p + side, q + side, q - side] {
-                mesh.vertices
-                    .push(Vertex::new2(v3(&corner), vec2(0.0, 0.0), c));
-            }
+                .unwrap_or_else(Vector3::z);
+            let side = t.cross(&b.forward).try_normalize(1e-15).unwrap_or(b.right) * (0.5 * width);
+            let c = scaled(
+                base,
+                fibre_light(&t, &light) * depth_cue(b, target_distance, p),
+            );
+            mesh.vertices
+                .push(Vertex::new2(v3(&(p - side)), vec2(0.0, 0.0), c));
+            mesh.vertices
+                .push(Vertex::new2(v3(&(p + side)), vec2(0.0, 0.0), c));
+        }
+        for j in 0..(n - 1) as u16 {
+            let a = first + 2 * j;
             mesh.indices
-                .extend_from_slice(&[i, i + 1, i + 2, i, i + 2, i + 3]);
+                .extend_from_slice(&[a, a + 1, a + 3, a, a + 3, a + 2]);
         }
     }
     draw_mesh(&mesh);
