@@ -44,8 +44,9 @@ fn window_draws_the_hair_in_3d_with_the_brush_and_the_force() {
     let dir = tempfile::tempdir().unwrap();
     let shot = dir.path().join("shot.png");
     let shot_arg = shot.to_str().unwrap();
-    // 1.0 s into the scripted strokes the comb is half-way down the along stroke (it starts
-    // at 0.28 s and ends at 1.58 s), holding a strand.
+    // 0.8 s into the scripted strokes the comb is 5 cm down the along stroke (it starts at
+    // 0.28 s and ends at 1.58 s), holding a strand; the screenshot comes with the first frame
+    // after 0.8 s (up to a few hundred ms later on a loaded machine's software GL).
     let o = xvfb_demo(
         &[
             "--strands",
@@ -98,8 +99,9 @@ fn window_draws_the_hair_in_3d_with_the_brush_and_the_force() {
     };
     let (hair, red) = (view(is_hair), view(is_arrow));
     println!("hair-coloured pixels {hair}, arrow-red pixels {red}");
-    // Seven 10 cm guides as ribbons 2.5 px wide at about 2000 px/m and 2000 render strands of
-    // 1 px over a 7 x 0.3 cm wisp: well over 5000 px (measured in the report).
+    // Seven 10 cm guides as 2 px ribbons and 400 render strands of 1 px over the wisp, 3 cm
+    // wide and 10 cm long at about 4400 px/m: a 130 x 440 px patch, mostly hair (measured
+    // 37,900 hair pixels); bound 5000.
     assert!(hair > 5000, "only {hair} hair-coloured pixels");
     assert!(red > 30, "no force arrow: {red} red pixels");
 }

@@ -174,14 +174,42 @@ struct Ui {
 }
 
 /// The window's own cost, per frame (s): the whole frame (what the user sees as the rate),
-/// the drawing calls on the CPU, and the render strands' interpolation.
-#[derive(Default)]
+/// the drawing calls on the CPU, and the render strands' interpolation; and the share of the
+/// render strands drawn (every `stride`-th) to keep the frame within [`FRAME_BUDGET`].
 struct Timing {
     frame: Vec<f64>,
     draw: Vec<f64>,
     interpolate: Vec<f64>,
     last: Option<Instant>,
+    stride: usize,
+    /// Frames and seconds since the share last changed.
+    since: (usize, f64),
 }
+
+impl Default for Timing {
+    fn default() -> Self {
+        Timing {
+            frame: Vec::new(),
+            draw: Vec::new(),
+            interpolate: Vec::new(),
+            last: None,
+            stride: 1,
+            since: (0, 0.0),
+        }
+    }
+}
+
+/// The frame time (s) the window keeps to by drawing fewer render strands (20 frames/s: the
+/// least for orbiting and combing by eye), and the time below which it draws more again.
+const FRAME_BUDGET: f64 = 0.05;
+const FRAME_SLACK: f64 = 0.025;
+/// At least every 16th render strand is drawn, however slow the machine: below that the
+/// render strands no longer read as hair, and a window slow without them (software GL) gains
+/// nothing from dropping more.
+const MAX_STRIDE: usize = 16;
+/// The share of render strands drawn changes at most every 30 frames or every second,
+/// whichever comes first (a slow window adapts in seconds, not in 30 slow frames).
+const ADAPT_EVERY: (usize, f64) = (30, 1.0);
 
 fn median_and_p99(v: &[f64]) -> (f64, f64) {
     if v.is_empty() {
@@ -199,17 +227,35 @@ impl Timing {
         &v[v.len().saturating_sub(n)..]
     }
 
+    /// After a frame of `dt` (s), every [`ADAPT_EVERY`]: half the render strands when the
+    /// median frame time since the last change is over budget, twice as many (up to all) when
+    /// it is well under.
+    fn adapt(&mut self, dt: f64, strands: usize) {
+        self.since = (self.since.0 + 1, self.since.1 + dt);
+        if self.since.0 < ADAPT_EVERY.0 && self.since.1 < ADAPT_EVERY.1 {
+            return;
+        }
+        let (median, _) = median_and_p99(Self::recent(&self.frame, self.since.0));
+        self.since = (0, 0.0);
+        if median > FRAME_BUDGET && self.stride < MAX_STRIDE.min(strands.max(1)) {
+            self.stride *= 2;
+        } else if median < FRAME_SLACK && self.stride > 1 {
+            self.stride /= 2;
+        }
+    }
+
     fn summary(&self) -> String {
         let ms = |v: &[f64]| {
             let (m, p) = median_and_p99(v);
             format!("median {:.1} ms, p99 {:.1} ms", m * 1e3, p * 1e3)
         };
         format!(
-            "window: {} frames; frame {}; drawing (CPU) {}; render strands {}",
+            "window: {} frames; frame {}; drawing (CPU) {}; render strands {} (drawn at the end: every {})",
             self.frame.len() + 1,
             ms(&self.frame),
             ms(&self.draw),
-            ms(&self.interpolate)
+            ms(&self.interpolate),
+            self.stride
         )
     }
 }
@@ -247,7 +293,9 @@ impl Ui {
             self.timing.draw.push(started.elapsed().as_secs_f64());
             let now = Instant::now();
             if let Some(t) = self.timing.last.replace(now) {
-                self.timing.frame.push((now - t).as_secs_f64());
+                let dt = (now - t).as_secs_f64();
+                self.timing.frame.push(dt);
+                self.timing.adapt(dt, self.hair.count());
             }
             drawn += 1;
             let by_frames = self.frames.is_some_and(|n| drawn >= n);
@@ -416,7 +464,8 @@ impl Ui {
         }
         let strand = color(hair_color(hair));
         let px = cam.pixel_at_target(h as f64);
-        hair_ribbons(self.hair.strands.iter(), px, strand, true, &b, cam.distance);
+        let drawn = self.hair.strands.iter().step_by(self.timing.stride);
+        hair_ribbons(drawn, px, strand, true, &b, cam.distance);
         // The simulated guides, wider and brighter among the render strands.
         let guides = frame.strands.iter().map(|s| s.points.as_slice());
         let (width, guide) = if self.hair.count() > 0 {
@@ -547,7 +596,10 @@ impl Ui {
                 "  {} guides ({}), {} render strands",
                 frame.strands.len(),
                 self.config.sim.wisp.model,
-                self.hair.count()
+                match self.timing.stride {
+                    1 => self.hair.count().to_string(),
+                    k => format!("{} of {}", self.hair.count().div_ceil(k), self.hair.count()),
+                }
             ),
             String::new(),
             format!("force |F| {:.3} N", view.felt.norm()),
