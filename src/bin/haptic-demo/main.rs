@@ -49,9 +49,10 @@ struct Cli {
     /// force output off.
     #[arg(long, value_enum, default_value_t = device::DeviceChoice::Auto)]
     device: device::DeviceChoice,
-    /// Window: render strands drawn, interpolated from the simulated guides (0: the guides only).
-    #[arg(long, default_value_t = 400, value_parser = clap::value_parser!(u32).range(0..=100_000))]
-    render: u32,
+    /// Window: render strands drawn, interpolated from the simulated guides (0: the guides only;
+    /// default 400 over the wisp, 5000 over a head).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(0..=100_000))]
+    render: Option<u32>,
     /// Window: save a screenshot (PNG) when the window quits by --frames or --seconds.
     #[arg(long, value_name = "FILE")]
     screenshot: Option<PathBuf>,
@@ -186,7 +187,7 @@ fn run(cli: &Cli) -> Result<(), String> {
         config: config.clone(),
         device: cli.device,
         sources: device::Sources::default(),
-        render: cli.render as usize,
+        render: cli.render.map(|n| n as usize),
         head: None,
         record: cli.record.clone(),
         screenshot: cli.screenshot.clone(),

@@ -31,8 +31,8 @@ pub struct Options {
     pub device: DeviceChoice,
     /// Where device backends look.
     pub sources: Sources,
-    /// Render strands drawn (0: the guides only).
-    pub render: usize,
+    /// Render strands drawn (0: the guides only; `None`: [`RENDER_WISP`] or [`RENDER_HEAD`]).
+    pub render: Option<usize>,
     /// The head the guides grow on; `None` for the wisp.
     pub head: Option<(Ellipsoid, Region)>,
     /// Record the session to this file.
@@ -52,6 +52,12 @@ pub enum WindowError {
     /// The session failed.
     Failed(String),
 }
+
+/// Render strands by default: over the wisp (7 strands over 3 cm, 3 mm deep), and over
+/// a head (17 per guide of a 300-guide head).
+pub const RENDER_WISP: usize = 400;
+/// See [`RENDER_WISP`].
+pub const RENDER_HEAD: usize = 5000;
 
 /// Width (px) of the 3D view; the panel takes the rest of the window.
 const VIEW_W: f32 = 700.0;
@@ -119,10 +125,16 @@ pub fn run(opts: Options) -> Result<(), WindowError> {
         draw_call_index_capacity: draw3d::MAX_MESH_INDICES + 1,
         ..Default::default()
     };
-    let roots = match opts.head {
-        Some((scalp, region)) => Roots::Head { scalp, region },
+    let (roots, render) = match opts.head {
+        Some((scalp, region)) => (
+            Roots::Head { scalp, region },
+            opts.render.unwrap_or(RENDER_HEAD),
+        ),
         // The wisp's strands stand for 1e4 fibres each over a few mm: 3 mm deep.
-        None => Roots::Row { half_depth: 0.0015 },
+        None => (
+            Roots::Row { half_depth: 0.0015 },
+            opts.render.unwrap_or(RENDER_WISP),
+        ),
     };
     let ui = Ui {
         interaction: Some(interaction),
@@ -136,8 +148,9 @@ pub fn run(opts: Options) -> Result<(), WindowError> {
         screenshot: opts.screenshot,
         frames: opts.frames,
         seconds: opts.seconds,
-        hair: HairView::new(roots, opts.render),
+        hair: HairView::new(roots, render),
         camera: None,
+        comb_offset: 0.0,
         timing: Timing::default(),
     };
     let ran = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
@@ -170,6 +183,8 @@ struct Ui {
     seconds: Option<f64>,
     hair: HairView,
     camera: Option<OrbitCamera>,
+    /// The comb plane's shift (m along the view) from the target (keys Q and E).
+    comb_offset: f64,
     timing: Timing,
 }
 
@@ -263,7 +278,6 @@ impl Timing {
 /// The comb plane's depth and the pointer's state across frames.
 struct Pointer {
     depth: f64,
-    offset: f64,
     last_world: Option<Point3<f64>>,
     drag_from: Option<(f32, f32)>,
 }
@@ -272,7 +286,6 @@ impl Ui {
     async fn run(mut self) -> Result<(), String> {
         let mut pointer = Pointer {
             depth: DEPTH_OUT,
-            offset: 0.0,
             last_world: None,
             drag_from: None,
         };
@@ -289,7 +302,7 @@ impl Ui {
             keys(interaction);
             self.input(&mut pointer);
             let started = Instant::now();
-            self.draw(&mut rates, pointer.offset);
+            self.draw(&mut rates);
             self.timing.draw.push(started.elapsed().as_secs_f64());
             let now = Instant::now();
             if let Some(t) = self.timing.last.replace(now) {
@@ -338,10 +351,10 @@ impl Ui {
             }
         }
         if is_key_pressed(KeyCode::Q) {
-            p.offset += DEPTH_STEP;
+            self.comb_offset += DEPTH_STEP;
         }
         if is_key_pressed(KeyCode::E) {
-            p.offset -= DEPTH_STEP;
+            self.comb_offset -= DEPTH_STEP;
         }
         let target = if is_mouse_button_down(MouseButton::Left) {
             DEPTH_IN
@@ -357,7 +370,7 @@ impl Ui {
             p.last_world
         } else {
             let x = mx.clamp(0.0, VIEW_W) as f64;
-            Some(cam.pointer_on_plane(x, my as f64, VIEW_W as f64, h, p.depth + p.offset))
+            Some(cam.pointer_on_plane(x, my as f64, VIEW_W as f64, h, p.depth + self.comb_offset))
         };
         let Some(world) = world else { return };
         p.last_world = Some(world);
@@ -399,7 +412,7 @@ impl Ui {
         Ok(())
     }
 
-    fn draw(&mut self, rates: &mut Rates, offset: f64) {
+    fn draw(&mut self, rates: &mut Rates) {
         let Some(interaction) = self.interaction.as_mut() else {
             return;
         };
@@ -415,7 +428,19 @@ impl Ui {
                     .flat_map(|s| s.points.iter())
                     .map(|p| (p - c).norm())
                     .fold(0.0, f64::max);
-                self.camera = Some(OrbitCamera::new(c, 4.5 * size.max(0.02)));
+                let cam = OrbitCamera::new(c, 4.5 * size.max(0.02));
+                if self.hair.scalp().is_some() {
+                    // A head's hair is far in front of the target (the head's middle): put the
+                    // comb plane through the hair nearest the camera.
+                    let f = cam.basis().forward;
+                    self.comb_offset = frame
+                        .strands
+                        .iter()
+                        .flat_map(|s| s.points.iter())
+                        .map(|p| (p - c).dot(&f))
+                        .fold(0.0, f64::min);
+                }
+                self.camera = Some(cam);
             }
         }
         self.hair.update(&frame.strands);
@@ -430,7 +455,7 @@ impl Ui {
         if let Some((cam, o)) = overlay {
             self.overlay(&cam, &o, view.felt.norm());
         }
-        self.panel(&frame, &view, hair, rates, offset);
+        self.panel(&frame, &view, hair, rates);
     }
 
     /// Draws the 3D view; returns what goes over it.
@@ -544,14 +569,7 @@ impl Ui {
         draw_text(format!("{felt:.2} N"), b.0 + 8.0, b.1, 20.0, RED);
     }
 
-    fn panel(
-        &self,
-        frame: &StrandFrame,
-        view: &HapticView,
-        hair: HairType,
-        rates: &Rates,
-        offset: f64,
-    ) {
+    fn panel(&self, frame: &StrandFrame, view: &HapticView, hair: HairType, rates: &Rates) {
         draw_rectangle(
             VIEW_W,
             0.0,
@@ -648,7 +666,10 @@ impl Ui {
             String::new(),
             "mouse: left button combs, middle detaches,".to_owned(),
             "  right-drag orbits, wheel zooms".to_owned(),
-            format!("keys: Q/E comb plane ({:+.0} mm), D detach,", offset * 1e3),
+            format!(
+                "keys: Q/E comb plane ({:+.0} mm), D detach,",
+                self.comb_offset * 1e3
+            ),
             "  R reset, F fix hairstyle, Esc quit".to_owned(),
         ];
         let mut y = 26.0;
