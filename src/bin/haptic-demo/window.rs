@@ -674,8 +674,8 @@ impl Ui {
         ];
         let mut y = 26.0;
         for line in &lines {
-            draw_text(line, VIEW_W + 12.0, y, 19.0, WHITE);
-            y += if line.is_empty() { 10.0 } else { 22.0 };
+            draw_text(line, VIEW_W + 10.0, y, 17.0, WHITE);
+            y += if line.is_empty() { 9.0 } else { 20.0 };
         }
         if let Some(problem) = &self.hair.problem {
             draw_text(problem, VIEW_W + 12.0, y + 10.0, 16.0, ORANGE);
