@@ -3,6 +3,8 @@
 //! tooth, brute-force sampling for the closest points, finite differences for the Jacobian, and
 //! IDA runs for unilaterality and penetration.
 
+mod common;
+
 use hairhandle::dynamics::{Load, StrandDynamics, StrandProblem};
 use hairhandle::haptics::{Brush, Capsule};
 use hairhandle::ida::{Ida, IdaOptions, Tolerance};
@@ -13,7 +15,7 @@ use hairhandle::model::kinematics::{centreline, polyline};
 use hairhandle::model::{HairType, StrandModel};
 use hairhandle::solver::{solver_for_needs, SolverKind};
 use hairhandle::statics::equilibrium_under_load;
-use nalgebra::{DMatrix, Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
 
 /// Strand length (m) of the cantilever tests.
 const L: f64 = 0.05;
@@ -487,19 +489,6 @@ fn every_crossing_of_a_curly_strand_is_a_contact() {
     assert!(ds < 1e-7 && dgap < 1e-13, "{ds} {dgap}");
 }
 
-/// The load's residual contribution `res[2N..]` at `(t, y)` (zero rows otherwise).
-fn contribution(
-    load: &mut TeethContact,
-    dynamics: &mut dyn StrandDynamics,
-    t: f64,
-    y: &[f64],
-) -> Vec<f64> {
-    let mut res = vec![0.0; y.len()];
-    load.apply(t, y, dynamics).unwrap();
-    load.add_residual(t, y, dynamics, &mut res);
-    res
-}
-
 #[test]
 fn jacobian_block_matches_finite_differences() {
     let h = helix(8);
@@ -535,43 +524,17 @@ fn jacobian_block_matches_finite_differences() {
     for kind in [SolverKind::Generated, SolverKind::Handwritten] {
         let mut dynamics = solver_for_needs(&h.model, kind, false).unwrap();
         let mut load = TeethContact::new(params, motion.clone()).unwrap();
-        let mut analytic = DMatrix::zeros(2 * dofs, 2 * dofs);
-        load.apply(t, &y, &mut *dynamics).unwrap();
-        load.add_jacobian(&y, &mut *dynamics, &mut analytic);
+        load.evaluate(t, &y, &mut *dynamics);
         let contacts = load.contacts().to_vec();
         assert!(contacts.len() >= 8, "{contacts:?}");
         assert!(contacts
             .iter()
             .all(|c| c.normal_force > 0.0 && c.slip.norm() > 1e-2));
-        // Central differences, relative steps 1e-7 in the curvatures (~150 rad/m; larger ones
-        // move the contact points too far for a quadratic model) and 1e-5 in the rates
-        // (~0.5 rad/(m s); the forces are smooth in v and smaller steps only add rounding).
-        let mut numeric = DMatrix::zeros(2 * dofs, 2 * dofs);
-        for col in 0..2 * dofs {
-            let factor = if col < dofs { 1e-7 } else { 1e-5 };
-            let step = factor * y[col].abs().max(1e-2);
-            let (mut plus, mut minus) = (y.clone(), y.clone());
-            plus[col] += step;
-            minus[col] -= step;
-            let rp = contribution(&mut load, &mut *dynamics, t, &plus);
-            let rm = contribution(&mut load, &mut *dynamics, t, &minus);
-            for row in 0..2 * dofs {
-                numeric[(row, col)] = (rp[row] - rm[row]) / (2.0 * step);
-            }
-        }
-        let block = |m: &DMatrix<f64>, c0: usize| m.view((dofs, c0), (dofs, dofs)).into_owned();
-        let relative = |c0: usize| {
-            let (a, n) = (block(&analytic, c0), block(&numeric, c0));
-            (&a - &n).norm() / n.norm()
-        };
-        let (by_q, by_v) = (relative(0), relative(dofs));
+        let (by_q, by_v) = common::load_jacobian_vs_differences(&mut load, &mut *dynamics, t, &y);
         println!(
             "{kind}: {} contacts, relative error of the block in q {by_q:.2e}, in v {by_v:.2e}",
             contacts.len()
         );
-        // Kinematic rows: the load adds nothing there.
-        assert!(numeric.rows(0, dofs).iter().all(|&x| x == 0.0));
-        assert!(analytic.rows(0, dofs).iter().all(|&x| x == 0.0));
         // Measured: in v 1.5e-8 (generated), 1.3e-8 (hand-written): the difference quotients'
         // own error, the v-block is exact; in q 3.7e-4: the terms left out (the contact point's
         // sliding and J's change with q, order c |w| / R; module documentation), against the

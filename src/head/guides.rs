@@ -299,3 +299,31 @@ fn root_frame(normal: &Vector3<f64>, tilt: f64) -> Matrix3<f64> {
     let n2 = n0.cross(&n1);
     Matrix3::from_columns(&[n0, n1, n2])
 }
+
+/// A head of hair: the scalp, where guides grow on it, how, and their model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Head {
+    /// The scalp.
+    pub scalp: Ellipsoid,
+    /// Where the guides grow.
+    pub region: Region,
+    /// How they grow.
+    pub spec: GuideSpec,
+    /// Their Super-Helix (the bending of [`grow`]'s 2-DOF guides is converted to it, with the
+    /// hair type's ellipticity).
+    pub model: crate::model::ModelKind,
+}
+
+impl Head {
+    /// The guides of [`grow`] with the head's model, under standard gravity.
+    pub fn guides(&self) -> Result<Vec<StrandModel>, HeadError> {
+        let ellipticity = self.spec.hair.row().ellipticity;
+        Ok(grow(&self.scalp, &self.region, &self.spec)?
+            .into_iter()
+            .map(|m| {
+                let bending = self.model.bending(m.ei, ellipticity);
+                m.with_bending(bending)
+            })
+            .collect())
+    }
+}

@@ -8,5 +8,5 @@
 mod guides;
 mod scalp;
 
-pub use guides::{grow, GuideSpec, HeadError, Region, Style, MAX_GUIDES};
-pub use scalp::Ellipsoid;
+pub use guides::{grow, GuideSpec, Head, HeadError, Region, Style, MAX_GUIDES};
+pub use scalp::{Ellipsoid, SurfaceProbe};

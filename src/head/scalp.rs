@@ -1,7 +1,7 @@
 //! The scalp as an ellipsoid (m, world frame): inside test, a signed level, outward normals,
-//! and points by polar and azimuthal angle.
+//! points by polar and azimuthal angle, and a distance estimate with its derivatives for contact.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 /// An axis-aligned ellipsoid `sum ((x - c)_i / a_i)^2 = 1`: the default head.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -63,5 +63,59 @@ impl Ellipsoid {
         let dt = Vector3::new(ct * cp, ct * sp, -st).component_mul(&self.radii);
         let dp = Vector3::new(-st * sp, st * cp, 0.0).component_mul(&self.radii);
         dt.cross(&dp).norm()
+    }
+}
+
+/// The distance estimate of [`Ellipsoid::probe`] at one point, with the derivatives a contact
+/// Jacobian needs (all in the world frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfaceProbe {
+    /// Signed distance estimate `g = F / |grad F|` (m), `F = |u| - 1` the level: exact on a
+    /// sphere, a first-order estimate of the Euclidean distance on an ellipsoid (relative error
+    /// of the order of `g` times the surface's curvature); negative inside.
+    pub distance: f64,
+    /// Outward unit normal `n = grad F / |grad F|` of the level set through the point.
+    pub normal: Vector3<f64>,
+    /// `grad g` (unit on a sphere; `n` plus a term proportional to `g` otherwise).
+    pub gradient: Vector3<f64>,
+    /// `dn/dx` (1/m): how the normal turns as the point moves.
+    pub normal_derivative: Matrix3<f64>,
+}
+
+impl Ellipsoid {
+    /// The largest normal curvature of the surface (1/m), `a_max / a_min^2`: a ball of radius
+    /// `1 / curvature` rolls inside it everywhere, so a chord of length `h` between two points
+    /// at one distance from the surface dips at most `h^2 curvature / 8` deeper.
+    pub fn max_curvature(&self) -> f64 {
+        let (lo, hi) = (self.radii.min(), self.radii.max());
+        hi / (lo * lo)
+    }
+
+    /// The distance estimate at `p` and its derivatives; `None` within 1e-9 of the centre (in
+    /// units of the radii), where the level's gradient vanishes.
+    pub fn probe(&self, p: &Vector3<f64>) -> Option<SurfaceProbe> {
+        let u = self.unit(p);
+        let len = u.norm();
+        if len.is_nan() || len <= 1e-9 {
+            return None;
+        }
+        let inv = self.radii.map(|a| 1.0 / a);
+        let hat = u / len;
+        let grad = hat.component_mul(&inv);
+        let g_norm = grad.norm();
+        let normal = grad / g_norm;
+        // Hessian of F: D^-1 (I - hat hat^T) D^-1 / |u|.
+        let d = Matrix3::from_diagonal(&inv);
+        let hess = d * (Matrix3::identity() - hat * hat.transpose()) * d / len;
+        let distance = (len - 1.0) / g_norm;
+        // grad g = grad F / G - F grad G / G^2 with grad G = Hess F n.
+        let gradient = normal - hess * normal * (distance / g_norm);
+        let normal_derivative = (Matrix3::identity() - normal * normal.transpose()) * hess / g_norm;
+        Some(SurfaceProbe {
+            distance,
+            normal,
+            gradient,
+            normal_derivative,
+        })
     }
 }

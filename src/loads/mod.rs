@@ -9,13 +9,22 @@
 //! friction) and [`TeethContact::total_force`] the force the teeth apply to the strand (N): the
 //! hand feels minus that. All quantities SI. Derivations and measured accuracy:
 //! `docs/contact.md`; validation: `tests/contact_mechanics.rs`.
+//!
+//! [`ScalpContact`] is the same penalty and friction between a strand and the scalp (a fixed
+//! ellipsoid, [`crate::head::Ellipsoid`]) at sample points of its centreline ([`scalp`];
+//! validation: `tests/scalp_contact.rs`). [`Loads`] (or a pair `(A, B)`) puts several loads
+//! on one strand.
 
+mod combined;
 pub mod friction;
 pub mod penalty;
+pub mod scalp;
 pub mod teeth;
 
+pub use combined::Loads;
 pub use friction::{friction_coefficient, FrictionLaw};
 pub use penalty::{NormalForce, NormalLaw};
+pub use scalp::{ScalpContact, ScalpPoint};
 pub use teeth::{distance_minima, Centreline, TeethMotion, ToothState};
 
 use crate::dynamics::{ContactUnsupported, Load, StrandDynamics};
@@ -421,10 +430,7 @@ impl Load for TeethContact {
     ) {
         let dofs = y.len() / 2;
         self.visit(t, y, dynamics, |terms, jac| {
-            let force = terms.report.force();
-            for (j, r) in res[dofs..].iter_mut().enumerate() {
-                *r -= jac[(0, j)] * force.x + jac[(1, j)] * force.y + jac[(2, j)] * force.z;
-            }
+            subtract_point_force(&mut res[dofs..], jac, &terms.report.force());
         });
     }
 
@@ -461,21 +467,36 @@ impl Load for TeethContact {
             // direction, `-J^T ((n - mu phi) (dlambda/dp') (dp'/dr)^T + lambda dn/dr) J`.
             let turn = -((n - terms.phi * mu) * terms.rate_grad.transpose() * terms.normal.d_rate
                 + terms.turn);
-            let turn_j = DMatrix::from_fn(3, dofs, |i, j| {
-                (0..3).map(|m| turn[(i, m)] * point_jac[(m, j)]).sum()
-            });
-            q_block.gemm_tr(1.0, point_jac, &turn_j, 1.0);
+            add_jt_m_j(&mut q_block, point_jac, &turn, 1.0);
             let mut v_block = jac.view_mut((dofs, dofs), (dofs, dofs));
             v_block.ger(terms.normal.d_rate, &push, &along, 1.0);
             if mu > 0.0 && lambda > 0.0 {
                 let slope = terms.dphi * terms.plane * (mu * lambda);
-                let slope_j = DMatrix::from_fn(3, dofs, |i, j| {
-                    (0..3).map(|m| slope[(i, m)] * point_jac[(m, j)]).sum()
-                });
-                v_block.gemm_tr(1.0, point_jac, &slope_j, 1.0);
+                add_jt_m_j(&mut v_block, point_jac, &slope, 1.0);
             }
         });
     }
+}
+
+/// Subtracts the generalised force `J^T f` of the point force `f` (N) from the dynamic rows
+/// `res_v` of a residual (`J` the 3 x D point Jacobian).
+fn subtract_point_force(res_v: &mut [f64], jac: &DMatrix<f64>, f: &Vector3<f64>) {
+    for (j, r) in res_v.iter_mut().enumerate() {
+        *r -= jac[(0, j)] * f.x + jac[(1, j)] * f.y + jac[(2, j)] * f.z;
+    }
+}
+
+/// `block += scale J^T m J` for a 3 x D point Jacobian `J` and a 3 x 3 `m`.
+fn add_jt_m_j(
+    block: &mut nalgebra::DMatrixViewMut<'_, f64>,
+    jac: &DMatrix<f64>,
+    m: &Matrix3<f64>,
+    scale: f64,
+) {
+    let mj = DMatrix::from_fn(3, jac.ncols(), |i, j| {
+        (0..3).map(|k| m[(i, k)] * jac[(k, j)]).sum()
+    });
+    block.gemm_tr(scale, jac, &mj, 1.0);
 }
 
 #[cfg(test)]

@@ -443,3 +443,48 @@ pub fn compare(
     }
     worst
 }
+
+/// A load's Jacobian block (`Load::add_jacobian` at `y`, time 0 for the residual) against
+/// central differences of its residual contribution: the relative errors of the dynamic rows'
+/// q-block and v-block. Steps relative 1e-7 in the curvatures (larger ones move contact points
+/// too far for a quadratic model) and 1e-5 in the rates (the forces are smooth in v, smaller
+/// steps only add rounding), each at least of 1e-2. Also checks that the load adds nothing to
+/// the kinematic rows, in both.
+pub fn load_jacobian_vs_differences<L: hairhandle::dynamics::Load>(
+    load: &mut L,
+    dynamics: &mut dyn StrandDynamics,
+    t: f64,
+    y: &[f64],
+) -> (f64, f64) {
+    let dofs = y.len() / 2;
+    let mut contribution = |load: &mut L, y: &[f64]| {
+        let mut res = vec![0.0; y.len()];
+        load.apply(t, y, dynamics).unwrap();
+        load.add_residual(t, y, dynamics, &mut res);
+        res
+    };
+    let mut numeric = DMatrix::zeros(2 * dofs, 2 * dofs);
+    for col in 0..2 * dofs {
+        let factor = if col < dofs { 1e-7 } else { 1e-5 };
+        let step = factor * y[col].abs().max(1e-2);
+        let (mut plus, mut minus) = (y.to_vec(), y.to_vec());
+        plus[col] += step;
+        minus[col] -= step;
+        let rp = contribution(load, &plus);
+        let rm = contribution(load, &minus);
+        for row in 0..2 * dofs {
+            numeric[(row, col)] = (rp[row] - rm[row]) / (2.0 * step);
+        }
+    }
+    let mut analytic = DMatrix::zeros(2 * dofs, 2 * dofs);
+    load.apply(t, y, dynamics).unwrap();
+    load.add_jacobian(y, dynamics, &mut analytic);
+    assert!(numeric.rows(0, dofs).iter().all(|&x| x == 0.0));
+    assert!(analytic.rows(0, dofs).iter().all(|&x| x == 0.0));
+    let block = |m: &DMatrix<f64>, c0: usize| m.view((dofs, c0), (dofs, dofs)).into_owned();
+    let relative = |c0: usize| {
+        let (a, n) = (block(&analytic, c0), block(&numeric, c0));
+        (&a - &n).norm() / n.norm()
+    };
+    (relative(0), relative(dofs))
+}
