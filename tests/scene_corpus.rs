@@ -131,6 +131,25 @@ const REFUSED: &[(&str, &str, Option<usize>)] = &[
         "strand[0].rest_curvatures[7]",
         Some(11),
     ),
+    // [head] (issue 13).
+    ("head_density_zero", "head.density", Some(10)),
+    ("head_density_absurd", "head.density", Some(10)),
+    ("head_density_too_many_guides", "head.density", Some(10)),
+    ("head_radii_zero", "head.radii", Some(11)),
+    ("head_radii_negative", "head.radii", Some(11)),
+    ("head_centre_far", "head.centre", Some(11)),
+    ("head_style_unknown", "head.style", Some(11)),
+    ("head_curl_radius_unused", "head.curl_radius", Some(12)),
+    ("head_guides_and_density", "head.guides", Some(10)),
+    // Neither count nor density: the message points into the [head] section.
+    ("head_no_count", "head.guides", Some(8)),
+    ("head_guides_zero", "head.guides", Some(10)),
+    ("head_tilt_90", "head.tilt", Some(11)),
+    ("head_length_max_below_min", "head.length_max", Some(11)),
+    ("head_model_unknown", "head.model", Some(11)),
+    ("head_empty_region", "head.crown_angle", Some(11)),
+    ("head_fibres_zero", "head.fibres", Some(11)),
+    ("head_unknown_field", "colour", Some(11)),
     ("hair_number", "hair", Some(7)),
     ("strand_unknown_field", "colour", Some(10)),
     ("unknown_section", "camera", Some(11)),
@@ -157,6 +176,7 @@ const RUNS: &[&str] = &[
     "runs_tightest_curl",
     "runs_shortest_segments",
     "runs_longest_hair",
+    "runs_head_small",
 ];
 
 /// Accepted scenes of the 3-DOF model: run with the default (generated) equations, which

@@ -2,7 +2,6 @@
 
 use clap::{Parser, Subcommand};
 use hairhandle::dynamics::Energy;
-use hairhandle::dynamics::NoLoad;
 use hairhandle::export;
 use hairhandle::integrate::{IntegrateError, Integrator, Tolerances};
 use hairhandle::output::{FrameWriter, StrandSummary, Summary};
@@ -185,10 +184,12 @@ fn simulate(
     let stop = Arc::new(AtomicBool::new(false));
     let mut runs = Vec::with_capacity(scene.strands.len());
     let mut summaries = Vec::with_capacity(scene.strands.len());
-    for (model, q0) in &scene.strands {
+    for (i, (model, q0)) in scene.strands.iter().enumerate() {
         let dynamics = solver_for_needs(model, kind, false)?;
         let name = dynamics.name();
-        let mut run = Integrator::with_step_budget(dynamics, NoLoad, q0, tol, step_budget)?;
+        // A scene with a head: every strand touches the scalp (loads::ScalpContact).
+        let scalp = scene.scalp_contact(i)?;
+        let mut run = Integrator::with_step_budget(dynamics, scalp, q0, tol, step_budget)?;
         run.set_interrupt(stop.clone());
         summaries.push(StrandSummary::new(
             model.segments(),

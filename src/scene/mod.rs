@@ -11,6 +11,9 @@ use std::io::Read;
 use std::path::Path;
 use toml::Spanned;
 
+mod head;
+pub use head::{HeadScene, HeadSection, MAX_DENSITY, SCALP_RADIUS_RANGE};
+
 // Limits. A scene outside them is refused before any work starts: each either cannot be
 // meant for hair or would make a run that does not end in any useful time.
 
@@ -84,8 +87,11 @@ pub struct SceneFile {
     /// Gravity and air.
     #[serde(default)]
     pub environment: EnvironmentSection,
-    /// Strand groups.
-    #[serde(rename = "strand")]
+    /// A head: scalp and guide strands (optional).
+    #[serde(default)]
+    pub head: Option<HeadSection>,
+    /// Strand groups (none is fine when there is a head).
+    #[serde(rename = "strand", default)]
     pub strands: Vec<StrandSection>,
 }
 
@@ -259,8 +265,13 @@ pub struct Scene {
     pub rtol: f64,
     /// Absolute tolerance.
     pub atol: f64,
-    /// Every strand, with its initial state `q(0)` (velocities start at zero).
+    /// Every strand, with its initial state `q(0)` (velocities start at zero): the head's
+    /// guides first, then the `[[strand]]` groups.
     pub strands: Vec<(StrandModel, Vec<f64>)>,
+    /// The head, if the scene has one: every strand of the scene touches its scalp.
+    pub head: Option<HeadScene>,
+    /// The hair type of each strand (its contact radius and friction).
+    pub hair: Vec<HairType>,
 }
 
 impl Scene {
@@ -562,16 +573,35 @@ impl Checker<'_> {
             " N s/m^2",
             "hair in air has about 3e-5, in water 2e-3",
         )?;
-        if f.strands.is_empty() {
+        if f.strands.is_empty() && f.head.is_none() {
             return Err(SceneError::Invalid {
                 origin: self.origin.into(),
                 line: 0,
                 field: "strand".into(),
-                why: "a scene needs at least one [[strand]]".into(),
+                why: "a scene needs at least one [[strand]] or a [head]".into(),
             });
         }
-        let mut strands = Vec::new();
-        let mut jacobian_bytes = 0usize;
+        let (head, mut strands) = match &f.head {
+            Some(h) => {
+                let (head, guides) = self.head(h, gravity, nu)?;
+                (Some(head), guides)
+            }
+            None => (None, Vec::new()),
+        };
+        let mut hair =
+            vec![head.as_ref().map_or(HairType::GA1, |h| h.head.spec.hair); strands.len()];
+        let mut jacobian_bytes = strands
+            .iter()
+            .map(|(m, _)| 2 * (2 * m.dofs()).pow(2) * std::mem::size_of::<f64>())
+            .sum::<usize>();
+        if let (Some(h), true) = (&f.head, jacobian_bytes > MAX_JACOBIAN_BYTES) {
+            let why = format!(
+                "the guides need {} MiB for their dense Jacobians, more than the limit of {} MiB",
+                jacobian_bytes >> 20,
+                MAX_JACOBIAN_BYTES >> 20
+            );
+            return Err(self.err(&h.segments, "head.segments", why));
+        }
         for (i, s) in f.strands.iter().enumerate() {
             let at = format!("strand[{i}]");
             let group = self.strand_group(s, &at, gravity, nu)?;
@@ -595,6 +625,8 @@ impl Checker<'_> {
                 );
                 return Err(self.err(&s.segments, format!("{at}.segments"), why));
             }
+            let group_hair = HairType::parse(s.hair.get_ref()).expect("checked by strand_group");
+            hair.extend(std::iter::repeat_n(group_hair, group.len()));
             strands.extend(group);
         }
         Ok(Scene {
@@ -603,6 +635,8 @@ impl Checker<'_> {
             rtol,
             atol,
             strands,
+            head,
+            hair,
         })
     }
 
