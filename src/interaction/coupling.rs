@@ -20,7 +20,7 @@ use crate::dynamics::{ContactUnsupported, Load, PointForce, StrandDynamics};
 use crate::haptics::HapticCoefficients;
 use crate::ida::IdaError;
 use crate::integrate::{Counters, IntegrateError, Integrator, Settings, Tolerances};
-use crate::loads::{ContactParams, ContactPoint, TeethContact, TeethMotion};
+use crate::loads::{ContactParams, ContactPoint, ScalpContact, TeethContact, TeethMotion};
 use crate::model::kinematics::{placement_at, Darboux, Placement};
 use crate::model::scalar::Dual;
 use crate::model::StrandModel;
@@ -368,10 +368,11 @@ impl StrandShape {
     }
 }
 
-/// One strand under IDA with an optional tool coupling: the integrator configured with the
-/// tool-coupling load, a stop at the end of every coupled frame and a per-frame budget.
+/// One strand under IDA with an optional tool coupling and an optional scalp: the integrator
+/// configured with the tool-coupling load plus the scalp contact (a pair of loads,
+/// [`crate::loads`]), a stop at the end of every coupled frame and a per-frame budget.
 pub struct CoupledStrand {
-    run: Integrator<ToolCoupling>,
+    run: Integrator<(ToolCoupling, Option<ScalpContact>)>,
 }
 
 /// IDA steps allowed per frame: a frame that needs more has stalled; fail it instead of hanging.
@@ -386,6 +387,9 @@ pub enum StrandError {
     /// The integrator refused the initial state or options, or failed.
     #[error(transparent)]
     Integrate(#[from] IntegrateError),
+    /// The scalp contact refused its parameters.
+    #[error("scalp contact: {0}")]
+    Scalp(#[from] crate::loads::ContactError),
 }
 
 impl CoupledStrand {
@@ -399,6 +403,19 @@ impl CoupledStrand {
         v: &[f64],
         rtol: f64,
         atol: f64,
+    ) -> Result<Self, StrandError> {
+        Self::with_scalp(dynamics, None, t0, q, v, (rtol, atol))
+    }
+
+    /// [`new`](Self::new) for a strand that also touches `scalp` (when `Some`) at all times;
+    /// `tol` is `(rtol, atol)`.
+    pub fn with_scalp(
+        dynamics: Box<dyn StrandDynamics>,
+        scalp: Option<ScalpContact>,
+        t0: f64,
+        q: &[f64],
+        v: &[f64],
+        (rtol, atol): (f64, f64),
     ) -> Result<Self, StrandError> {
         let mut dynamics = dynamics;
         dynamics
@@ -425,7 +442,7 @@ impl CoupledStrand {
             ..Settings::default()
         };
         Ok(CoupledStrand {
-            run: Integrator::start(dynamics, free, t0, q, v, &settings)?,
+            run: Integrator::start(dynamics, (free, scalp), t0, q, v, &settings)?,
         })
     }
 
@@ -448,7 +465,7 @@ impl CoupledStrand {
             self.run.rewind_to_output()?;
             self.run.set_stop_time(t1)?;
         }
-        let load = self.run.load_mut();
+        let load = &mut self.run.load_mut().0;
         load.tool = tool;
         load.teeth = None;
         if tool.is_none() {
@@ -465,7 +482,7 @@ impl CoupledStrand {
         t1: f64,
         teeth: Option<(ContactParams, TeethMotion)>,
     ) -> Result<(), IntegrateError> {
-        let load = self.run.load_mut();
+        let load = &mut self.run.load_mut().0;
         load.tool = None;
         load.force = Vector3::zeros();
         match teeth {
@@ -498,8 +515,17 @@ impl CoupledStrand {
     /// under the paper's law).
     pub fn contacts(&mut self) -> Vec<ContactPoint> {
         let (t, y, dynamics, load) = self.run.at_output();
-        match &mut load.teeth {
+        match &mut load.0.teeth {
             Some(teeth) => teeth.evaluate(t, &y, dynamics).to_vec(),
+            None => Vec::new(),
+        }
+    }
+
+    /// The scalp's contacts with this strand in the current state (empty without a scalp).
+    pub fn scalp_contacts(&mut self) -> Vec<crate::loads::ScalpPoint> {
+        let (_, y, dynamics, load) = self.run.at_output();
+        match &mut load.1 {
+            Some(scalp) => scalp.evaluate(&y, dynamics).to_vec(),
             None => Vec::new(),
         }
     }
@@ -516,7 +542,7 @@ impl CoupledStrand {
 
     /// Last coupling force evaluated (N, on the fibre; zero when free).
     pub fn force(&self) -> Vector3<f64> {
-        self.run.load().force
+        self.run.load().0.force
     }
 
     /// The wisp's reaction on the tool in the current state, for a wisp of `fibres` fibres per
@@ -528,7 +554,7 @@ impl CoupledStrand {
     ) -> Result<Option<ToolReaction>, ContactUnsupported> {
         self.run.apply_load_at_output()?;
         let t = self.run.time();
-        let load = self.run.load();
+        let load = &self.run.load().0;
         Ok(match (load.tool, load.last) {
             (Some(tool), Some((s, b))) => Some(ToolReaction {
                 law: ForceLaw::Paper,

@@ -1,5 +1,6 @@
-//! The simulation loop: advances every strand of the wisp with IDA up to the latest haptic
-//! command, with the tool coupled to the held strand, and publishes strand frames.
+//! The simulation loop: advances every strand of the wisp (or of a head,
+//! [`SimConfig::head`]) with IDA up to the latest haptic command, with the tool coupled to the
+//! held strand (and, on a head, each strand against the scalp), and publishes strand frames.
 //!
 //! Each frame integrates from the previous command's time to the new command's time, so the
 //! strands trail the haptic thread by at most one frame and never extrapolate the tool. A
@@ -16,7 +17,10 @@ use super::triple_buffer::{Publisher, Subscriber};
 use super::wisp::{settle, WispConfig};
 use crate::dynamics::StrandDynamics;
 use crate::haptics::{Brush, HapticCoefficients};
-use crate::loads::{distance_minima, Centreline, ContactParams, TeethMotion, ToothState};
+use crate::head::{Head, HeadError};
+use crate::loads::{
+    distance_minima, Centreline, ContactParams, ScalpContact, TeethMotion, ToothState,
+};
 use crate::model::{HairType, StrandModel};
 use crate::solver::solver_for;
 use crate::solver::{SolverError, SolverKind};
@@ -55,6 +59,12 @@ pub struct SimConfig {
     /// it: each frame would otherwise span the time the previous one took to compute, which
     /// grows without bound when the simulation runs below real time.
     pub max_frame: f64,
+    /// A head of guides to simulate instead of the wisp's row: its guides (grown with the
+    /// current hair type) are the strands, each touching the scalp ([`ScalpContact`]) besides
+    /// the tool. The wisp's `fibres`, tolerances and rotational inertia still apply; its row
+    /// geometry does not, and the guides start (and reset) at their rest shape and fall onto
+    /// the scalp, since `settle`'s statics solve knows no scalp.
+    pub head: Option<Head>,
 }
 
 /// Default [`SimConfig::max_frame`]: ten nominal 2 ms frames.
@@ -73,7 +83,44 @@ impl Default for SimConfig {
             points_per_segment: 4,
             settle: true,
             max_frame: DEFAULT_MAX_FRAME,
+            head: None,
         }
+    }
+}
+
+impl SimConfig {
+    /// The loop for the head of a scene ([`crate::scene::HeadScene`]): its guides, hair type,
+    /// model and fibres per guide; every other option as in `self`.
+    pub fn with_head(self, head: &crate::scene::HeadScene) -> SimConfig {
+        SimConfig {
+            hair: head.head.spec.hair,
+            wisp: WispConfig {
+                fibres: head.fibres,
+                model: head.head.model,
+                segments: head.head.spec.segments,
+                ..self.wisp
+            },
+            head: Some(head.head),
+            ..self
+        }
+    }
+
+    /// The strands of `hair`: the head's guides, or the wisp's row.
+    fn models(&self, hair: HairType) -> Result<Vec<StrandModel>, HeadError> {
+        let Some(head) = &self.head else {
+            return Ok(self.wisp.models(hair));
+        };
+        let mut head = *head;
+        head.spec.hair = hair;
+        let row = self.wisp.model(hair, 0);
+        Ok(head
+            .guides()?
+            .into_iter()
+            .map(|mut m| {
+                m.rho_i = row.rho_i;
+                m
+            })
+            .collect())
     }
 }
 
@@ -97,6 +144,9 @@ pub enum SimError {
     /// [`SimConfig::max_frame`] is not a positive, finite time.
     #[error("max_frame = {0} s: must be finite and > 0")]
     MaxFrame(f64),
+    /// The head's guides could not be grown.
+    #[error("head: {0}")]
+    Head(#[from] HeadError),
     /// A strand could not be started.
     #[error("strand {strand}: {source}")]
     Strand {
@@ -209,8 +259,11 @@ impl SimLoop {
         };
         // Settle every hair type now: a type switch mid-session then costs no statics solve
         // (~0.1 s each), which would otherwise stall the frames long enough to trip the watchdog.
-        for h in HairType::ALL {
-            sim.equilibrium(h)?;
+        // (A head's guides start at their rest shape: nothing to settle.)
+        if sim.config.head.is_none() {
+            for h in HairType::ALL {
+                sim.equilibrium(h)?;
+            }
         }
         sim.rebuild(hair)?;
         sim.publish(published_at);
@@ -480,7 +533,7 @@ impl SimLoop {
     /// renders no force until a reset.
     fn restart_strand(&mut self, i: usize, t: f64) {
         let restart = self
-            .equilibrium(self.hair)
+            .start_shape(i)
             .ok()
             .and_then(|q| self.start_strand(i, t, &q, None).ok());
         if let Some(s) = restart {
@@ -667,6 +720,15 @@ impl SimLoop {
         Ok(q)
     }
 
+    /// Where strand `i` starts and restarts: a head's guide at its rest shape, a wisp strand
+    /// at the wisp's rest equilibrium.
+    fn start_shape(&mut self, i: usize) -> Result<Vec<f64>, SimError> {
+        match self.config.head {
+            Some(_) => Ok(self.models[i].rest.clone()),
+            None => self.equilibrium(self.hair),
+        }
+    }
+
     fn start_strand(
         &self,
         i: usize,
@@ -678,17 +740,32 @@ impl SimLoop {
         let zero = vec![0.0; q.len()];
         let dynamics = (self.factory)(model)?;
         let w = &self.config.wisp;
-        CoupledStrand::new(dynamics, t0, q, v.unwrap_or(&zero), w.rtol, w.atol)
-            .map_err(|source| SimError::Strand { strand: i, source })
+        let failed = |source| SimError::Strand { strand: i, source };
+        let scalp = match &self.config.head {
+            Some(head) => Some(
+                ScalpContact::new(ContactParams::for_hair(self.hair), head.scalp, model)
+                    .map_err(|e| failed(e.into()))?,
+            ),
+            None => None,
+        };
+        let v = v.unwrap_or(&zero);
+        CoupledStrand::with_scalp(dynamics, scalp, t0, q, v, (w.rtol, w.atol)).map_err(failed)
     }
 
-    /// Every strand of `hair` at its rest equilibrium, at the current time.
+    /// Every strand of `hair` at its start shape ([`start_shape`](Self::start_shape)), at the
+    /// current time.
     fn rebuild(&mut self, hair: HairType) -> Result<(), SimError> {
-        let q = self.equilibrium(hair)?;
+        let models = self.config.models(hair)?;
+        let shapes = match self.config.head {
+            Some(_) => models.iter().map(|m| m.rest.clone()).collect(),
+            None => vec![self.equilibrium(hair)?; models.len()],
+        };
         self.hair = hair;
-        self.models = self.config.wisp.models(hair);
-        self.strands = (0..self.models.len())
-            .map(|i| self.start_strand(i, self.strand_time(), &q, None))
+        self.models = models;
+        self.strands = shapes
+            .iter()
+            .enumerate()
+            .map(|(i, q)| self.start_strand(i, self.strand_time(), q, None))
             .collect::<Result<_, _>>()?;
         self.steps_seen = vec![[0; 3]; self.strands.len()];
         self.sampled.clear();
