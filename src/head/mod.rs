@@ -10,9 +10,9 @@ mod guides;
 mod render;
 mod scalp;
 
-pub use guides::{grow, GuideSpec, HeadError, Region, Style, MAX_GUIDES};
+pub use guides::{grow, GuideSpec, Head, HeadError, Region, Style, MAX_GUIDES};
 pub use render::{
     render_roots, RenderError, RenderHair, RenderStrands, MAX_NEIGHBOURS, MAX_RENDER_STRANDS,
     MAX_SAMPLES,
 };
-pub use scalp::Ellipsoid;
+pub use scalp::{Ellipsoid, SurfaceProbe};

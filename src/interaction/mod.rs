@@ -60,7 +60,7 @@ pub use self::runner::{
 };
 pub use self::schedule::{Schedule, ScheduleError, StepLog, TickLog};
 pub use self::simulation::{
-    DynamicsFactory, SimConfig, SimError, SimLoop, StepReport, DEFAULT_MAX_FRAME,
+    settle_on_scalp, DynamicsFactory, SimConfig, SimError, SimLoop, StepReport, DEFAULT_MAX_FRAME,
 };
 pub use self::stats::{Jitter, PeriodStats};
 pub use self::strokes::{comb_session, Block, CombSession, Phase, StrokeSpeeds};

@@ -1,5 +1,6 @@
-//! The simulation loop: advances every strand of the wisp with IDA up to the latest haptic
-//! command, with the tool coupled to the held strand, and publishes strand frames.
+//! The simulation loop: advances every strand of the wisp (or of a head,
+//! [`SimConfig::head`]) with IDA up to the latest haptic command, with the tool coupled to the
+//! held strand (and, on a head, each strand against the scalp), and publishes strand frames.
 //!
 //! Each frame integrates from the previous command's time to the new command's time, so the
 //! strands trail the haptic thread by at most one frame and never extrapolate the tool. A
@@ -17,11 +18,14 @@ use super::triple_buffer::{Publisher, Subscriber};
 use super::wisp::{settle, WispConfig};
 use crate::dynamics::StrandDynamics;
 use crate::haptics::{Brush, HapticCoefficients};
-use crate::loads::{distance_minima, Centreline, ContactParams, TeethMotion, ToothState};
+use crate::head::{Head, HeadError};
+use crate::loads::{
+    distance_minima, Centreline, ContactParams, ScalpContact, TeethMotion, ToothState,
+};
 use crate::model::{HairType, StrandModel};
 use crate::solver::solver_for;
 use crate::solver::{SolverError, SolverKind};
-use crate::statics::{FixError, StaticsError};
+use crate::statics::{equilibrium_under_load, FixError, StaticsError};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -60,6 +64,12 @@ pub struct SimConfig {
     /// ([`LodConfig`]). The wisp simulates every strand (its strands all lie within the
     /// brush's reach); a head sleeps most of them.
     pub lod: LodConfig,
+    /// A head of guides to simulate instead of the wisp's row: its guides (grown with the
+    /// current hair type) are the strands, each touching the scalp ([`ScalpContact`]) besides
+    /// the tool. The wisp's `fibres`, tolerances and rotational inertia still apply; its row
+    /// geometry does not, and the guides start (and reset) at their rest shape and fall onto
+    /// the scalp, since `settle`'s statics solve knows no scalp.
+    pub head: Option<Head>,
 }
 
 /// Default [`SimConfig::max_frame`]: ten nominal 2 ms frames.
@@ -82,7 +92,44 @@ impl Default for SimConfig {
                 everything: true,
                 ..LodConfig::default()
             },
+            head: None,
         }
+    }
+}
+
+impl SimConfig {
+    /// The loop for the head of a scene ([`crate::scene::HeadScene`]): its guides, hair type,
+    /// model and fibres per guide; every other option as in `self`.
+    pub fn with_head(self, head: &crate::scene::HeadScene) -> SimConfig {
+        SimConfig {
+            hair: head.head.spec.hair,
+            wisp: WispConfig {
+                fibres: head.fibres,
+                model: head.head.model,
+                segments: head.head.spec.segments,
+                ..self.wisp
+            },
+            head: Some(head.head),
+            ..self
+        }
+    }
+
+    /// The strands of `hair`: the head's guides, or the wisp's row.
+    fn models(&self, hair: HairType) -> Result<Vec<StrandModel>, HeadError> {
+        let Some(head) = &self.head else {
+            return Ok(self.wisp.models(hair));
+        };
+        let mut head = *head;
+        head.spec.hair = hair;
+        let row = self.wisp.model(hair, 0);
+        Ok(head
+            .guides()?
+            .into_iter()
+            .map(|mut m| {
+                m.rho_i = row.rho_i;
+                m
+            })
+            .collect())
     }
 }
 
@@ -109,6 +156,9 @@ pub enum SimError {
     /// A level-of-detail option is out of range.
     #[error(transparent)]
     Lod(#[from] LodError),
+    /// The head's guides could not be grown.
+    #[error("head: {0}")]
+    Head(#[from] HeadError),
     /// A strand could not be started.
     #[error("strand {strand}: {source}")]
     Strand {
@@ -154,6 +204,9 @@ pub struct SimLoop {
     models: Vec<StrandModel>,
     strands: Vec<CoupledStrand>,
     equilibria: HashMap<HairType, Vec<f64>>,
+    /// A head's guides at rest on the scalp, per hair type: each guide's equilibrium, or its
+    /// rest shape where the statics solve did not converge (`false`: it falls and is awake).
+    head_equilibria: HashMap<HairType, Vec<(Vec<f64>, bool)>>,
     commands: Subscriber<ContactCommand>,
     outputs: Vec<Publisher<StrandFrame>>,
     failure_signal: FailureSignal,
@@ -214,6 +267,7 @@ impl SimLoop {
             models: Vec::new(),
             strands: Vec::new(),
             equilibria: HashMap::new(),
+            head_equilibria: HashMap::new(),
             commands,
             outputs,
             failure_signal: FailureSignal::new(),
@@ -233,8 +287,11 @@ impl SimLoop {
         };
         // Settle every hair type now: a type switch mid-session then costs no statics solve
         // (~0.1 s each), which would otherwise stall the frames long enough to trip the watchdog.
-        for h in HairType::ALL {
-            sim.equilibrium(h)?;
+        // (A head's guides start at their rest shape: nothing to settle.)
+        if sim.config.head.is_none() {
+            for h in HairType::ALL {
+                sim.equilibrium(h)?;
+            }
         }
         sim.rebuild(hair)?;
         sim.publish(published_at);
@@ -518,7 +575,7 @@ impl SimLoop {
     /// renders no force until a reset.
     fn restart_strand(&mut self, i: usize, t: f64) {
         let restart = self
-            .equilibrium(self.hair)
+            .start_shape(i)
             .ok()
             .and_then(|q| self.start_strand(i, t, &q, None).ok());
         if let Some(s) = restart {
@@ -773,6 +830,44 @@ impl SimLoop {
         Ok(q)
     }
 
+    /// Where strand `i` starts and restarts: a head's guide at its rest shape, a wisp strand
+    /// at the wisp's rest equilibrium.
+    fn start_shape(&mut self, i: usize) -> Result<Vec<f64>, SimError> {
+        match self.config.head {
+            Some(_) => Ok(self
+                .head_equilibria
+                .get(&self.hair)
+                .and_then(|e| e.get(i))
+                .map_or_else(|| self.models[i].rest.clone(), |(q, _)| q.clone())),
+            None => self.equilibrium(self.hair),
+        }
+    }
+
+    /// Every guide of the head at rest on the scalp under gravity (in parallel, once per hair
+    /// type): with [`SimConfig::settle`], [`settle_on_scalp`] from its rest shape, else (or where
+    /// that fails) the rest shape itself, marked as not at rest.
+    fn head_shapes(&mut self, hair: HairType, models: &[StrandModel]) -> Vec<(Vec<f64>, bool)> {
+        if let Some(e) = self.head_equilibria.get(&hair) {
+            if e.len() == models.len() {
+                return e.clone();
+            }
+        }
+        let (Some(head), true) = (self.config.head, self.config.settle) else {
+            return models.iter().map(|m| (m.rest.clone(), false)).collect();
+        };
+        let params = ContactParams::for_hair(hair);
+        let kind = self.config.solver;
+        let shapes: Vec<(Vec<f64>, bool)> = models
+            .par_iter()
+            .map(|m| match settle_on_scalp(m, head.scalp, params, kind) {
+                Some(q) => (q, true),
+                None => (m.rest.clone(), false),
+            })
+            .collect();
+        self.head_equilibria.insert(hair, shapes.clone());
+        shapes
+    }
+
     fn start_strand(
         &self,
         i: usize,
@@ -784,25 +879,42 @@ impl SimLoop {
         let zero = vec![0.0; q.len()];
         let dynamics = (self.factory)(model)?;
         let w = &self.config.wisp;
-        CoupledStrand::new(dynamics, t0, q, v.unwrap_or(&zero), w.rtol, w.atol)
-            .map_err(|source| SimError::Strand { strand: i, source })
+        let failed = |source| SimError::Strand { strand: i, source };
+        let scalp = match &self.config.head {
+            Some(head) => Some(
+                ScalpContact::new(ContactParams::for_hair(self.hair), head.scalp, model)
+                    .map_err(|e| failed(e.into()))?,
+            ),
+            None => None,
+        };
+        let v = v.unwrap_or(&zero);
+        CoupledStrand::with_scalp(dynamics, scalp, t0, q, v, (w.rtol, w.atol)).map_err(failed)
     }
 
-    /// Every strand of `hair` at its rest equilibrium, at the current time.
+    /// Every strand of `hair` at its start shape ([`start_shape`](Self::start_shape)), at the
+    /// current time.
     fn rebuild(&mut self, hair: HairType) -> Result<(), SimError> {
-        let q = self.equilibrium(hair)?;
+        let models = self.config.models(hair)?;
+        let shapes: Vec<(Vec<f64>, bool)> = match self.config.head {
+            Some(_) => self.head_shapes(hair, &models),
+            None => vec![(self.equilibrium(hair)?, self.config.settle); models.len()],
+        };
         self.hair = hair;
-        self.models = self.config.wisp.models(hair);
-        self.strands = (0..self.models.len())
-            .map(|i| self.start_strand(i, self.strand_time(), &q, None))
+        self.models = models;
+        self.strands = shapes
+            .iter()
+            .enumerate()
+            .map(|(i, (q, _))| self.start_strand(i, self.strand_time(), q, None))
             .collect::<Result<_, _>>()?;
         self.steps_seen = vec![[0; 3]; self.strands.len()];
         self.sampled.clear();
         self.speeds = vec![0.0; self.strands.len()];
         self.lod = Lod::new(self.config.lod, self.strands.len())?;
-        if !self.config.settle {
-            // Released from the rest shape, not at an equilibrium: every strand moves.
-            self.lod.wake_all();
+        for (i, (_, at_rest)) in shapes.iter().enumerate() {
+            if !at_rest {
+                // Released from the rest shape, not at an equilibrium: it moves.
+                self.lod.wake(i);
+            }
         }
         self.frame.hair = Some(hair);
         self.frame.solver = self
@@ -915,6 +1027,29 @@ impl SimLoop {
             out.publish_with(|slot| slot.copy_from(&self.frame));
         }
     }
+}
+
+/// A head's guide at rest on `scalp` under gravity: Newton on the statics with the scalp's
+/// penalty contact ([`equilibrium_under_load`]), gravity applied in four steps from the rest
+/// shape as [`settle`] does, to a residual of `1e-10 EI`, on the equations of `kind`. `None`
+/// where a step does not converge (the guide then starts at its rest shape and falls).
+pub fn settle_on_scalp(
+    model: &StrandModel,
+    scalp: crate::head::Ellipsoid,
+    params: ContactParams,
+    kind: SolverKind,
+) -> Option<Vec<f64>> {
+    const STEPS: usize = 4;
+    let mut q = model.rest.clone();
+    for step in 1..=STEPS {
+        let mut scaled = model.clone();
+        scaled.gravity *= step as f64 / STEPS as f64;
+        let mut dynamics = solver_for(&scaled, kind).ok()?;
+        let mut scalp = ScalpContact::new(params, scalp, &scaled).ok()?;
+        q = equilibrium_under_load(dynamics.as_mut(), &mut scalp, 0.0, &q, 1e-10 * model.ei)
+            .ok()?;
+    }
+    Some(q)
 }
 
 /// Largest distance of a tooth's surface from the tool point (m): the brush's reach around

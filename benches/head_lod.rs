@@ -1,0 +1,213 @@
+//! Head benchmark (a report, not a criterion bench): a head of 50, 100, 300 and 1000 guides of
+//! 10 segments combed over the crown by the brush, with level of detail (strands far from the
+//! brush sleep at rest) and with every strand simulated, so the factor is visible; for each,
+//! the set-up time (growing the guides, their equilibrium on the scalp), the real-time factor
+//! of the stroke (simulated time / wall time, on all cores), the awake strands and IDA's work.
+//!
+//! `cargo bench --bench head_lod` (guides `HAIRHANDLE_HEAD_GUIDES=50,100,300,1000`, laws
+//! `HAIRHANDLE_HEAD_LAWS=paper,contact`, stroke length `HAIRHANDLE_HEAD_SECONDS=1`; the full
+//! run of 1000 guides with everything simulated takes minutes). The loop is driven frame by
+//! frame in 2 ms frames as the haptic clock would, without the haptic thread, so the figures
+//! are the simulation's own capacity; `haptic_loop` measures the 1 kHz thread beside it.
+
+use hairhandle::head::{Ellipsoid, GuideSpec, Head, Region, Style};
+use hairhandle::interaction::{
+    triple_buffer, ContactCommand, ContactPoint as SimContact, ControlState, ForceLaw, LodConfig,
+    SimConfig, SimLoop, StrandFrame, ToolState, WispConfig,
+};
+use hairhandle::model::{HairType, ModelKind};
+use nalgebra::{Point3, UnitQuaternion, Vector3};
+use std::time::Instant;
+
+const FRAME: f64 = 2e-3;
+
+fn env_list(name: &str, default: &str) -> Vec<String> {
+    std::env::var(name)
+        .unwrap_or_else(|_| default.to_owned())
+        .split(',')
+        .map(|s| s.trim().to_owned())
+        .filter(|s| !s.is_empty())
+        .collect()
+}
+
+/// `n` wavy GA1 guides, 12 to 20 cm, over the default scalp (as `scenes/head.toml`).
+fn head(n: usize) -> Head {
+    Head {
+        scalp: Ellipsoid::head(),
+        region: Region::default(),
+        spec: GuideSpec {
+            count: n,
+            length: (0.12, 0.2),
+            segments: 10,
+            hair: HairType::GA1,
+            style: Style::Wavy {
+                amplitude: 30.0,
+                wavelength: 0.05,
+            },
+            tilt: 60f64.to_radians(),
+        },
+        model: ModelKind::SuperHelix2,
+    }
+}
+
+fn config(n: usize, law: ForceLaw, everything: bool) -> SimConfig {
+    SimConfig {
+        wisp: WispConfig {
+            fibres: 300.0,
+            ..WispConfig::default()
+        },
+        head: Some(head(n)),
+        law,
+        // Teeth pointing down (-z), the row of teeth across the stroke (along y).
+        brush_orientation: UnitQuaternion::from_axis_angle(
+            &Vector3::z_axis(),
+            std::f64::consts::FRAC_PI_2,
+        ),
+        lod: LodConfig {
+            everything,
+            ..LodConfig::default()
+        },
+        ..SimConfig::default()
+    }
+}
+
+/// The comb from the forehead over the crown to the back at 0.1 m/s, its teeth's tips 5 mm
+/// above the scalp's top, in the hair lying there.
+fn path(t: f64) -> Vector3<f64> {
+    let top = Ellipsoid::head().radii.z;
+    Vector3::new(0.05 - 0.1 * t, 0.0, top + 0.005 + 0.015)
+}
+
+struct Outcome {
+    setup: f64,
+    rtf: f64,
+    awake_mean: f64,
+    awake_peak: usize,
+    steps: u64,
+    failures: u64,
+    touched: usize,
+}
+
+/// The strand whose sample is nearest `x`, and the sample's place as a fraction of the strand's
+/// samples (equally spaced in arclength for equal segments).
+fn nearest(frame: &StrandFrame, x: &Vector3<f64>) -> Option<(usize, f64)> {
+    frame
+        .strands
+        .iter()
+        .enumerate()
+        .flat_map(|(i, shape)| {
+            let n = shape.points.len();
+            shape
+                .points
+                .iter()
+                .enumerate()
+                .map(move |(k, p)| ((p.coords - x).norm(), i, k, n))
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, strand, k, n)| (strand, k as f64 / (n.max(2) - 1) as f64))
+}
+
+fn run(n: usize, law: ForceLaw, everything: bool, seconds: f64) -> Outcome {
+    let c = config(n, law, everything);
+    let hair = c.hair;
+    let (_tx, rx) = triple_buffer(ContactCommand::initial(hair));
+    let t0 = Instant::now();
+    let mut sim = SimLoop::new(c, rx, Vec::new(), 0.0).expect("the head starts");
+    let setup = t0.elapsed().as_secs_f64();
+    let frames = (seconds / FRAME).round() as u64;
+    let (mut awake_sum, mut awake_peak, mut touched) = (0usize, 0usize, 0usize);
+    let start = Instant::now();
+    for k in 1..=frames {
+        let t = k as f64 * FRAME;
+        let x = path(t);
+        // The paper law couples the tool to one strand: the one with the sample nearest the
+        // tool point (the haptic loop picks by the same distance).
+        let contact = (law == ForceLaw::Paper)
+            .then(|| nearest(sim.frame(), &x))
+            .flatten()
+            .and_then(|(strand, u)| {
+                let length = sim.strand_model(strand)?.length();
+                Some(SimContact {
+                    strand,
+                    s: u * length,
+                })
+            });
+        let cmd = ContactCommand {
+            seq: k,
+            time: t,
+            tool: ToolState {
+                position: Point3::from(x),
+                velocity: (x - path(t - FRAME)) / FRAME,
+            },
+            contact,
+            controls: ControlState::new(hair),
+        };
+        sim.step_with(&cmd, &mut || t);
+        let f = sim.frame();
+        awake_sum += f.awake;
+        awake_peak = awake_peak.max(f.awake);
+        if f.reaction.is_some() {
+            touched += 1;
+        }
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let f = sim.frame();
+    Outcome {
+        setup,
+        rtf: f.counters.sim_time / wall,
+        awake_mean: awake_sum as f64 / frames.max(1) as f64,
+        awake_peak,
+        steps: f.counters.ida_steps,
+        failures: f.failures,
+        touched,
+    }
+}
+
+fn main() {
+    let guides: Vec<usize> = env_list("HAIRHANDLE_HEAD_GUIDES", "50,100,300,1000")
+        .iter()
+        .filter_map(|s| s.parse().ok())
+        .collect();
+    let laws: Vec<ForceLaw> = env_list("HAIRHANDLE_HEAD_LAWS", "paper,contact")
+        .iter()
+        .filter_map(|s| s.parse().ok())
+        .collect();
+    let seconds = std::env::var("HAIRHANDLE_HEAD_SECONDS")
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok())
+        .filter(|s| s.is_finite() && *s > 0.0)
+        .unwrap_or(1.0);
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!(
+        "\n== head: {seconds} s comb stroke over the crown, 2 ms frames, {} threads, load average {} ==",
+        rayon::current_num_threads(),
+        load.split_whitespace().take(3).collect::<Vec<_>>().join(" ")
+    );
+    println!(
+        "| guides | law | strands simulated | set-up (s) | real-time factor | awake mean / peak | IDA steps | frames in contact | failures |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for &n in &guides {
+        for &law in &laws {
+            for everything in [false, true] {
+                let o = run(n, law, everything, seconds);
+                println!(
+                    "| {n} | {} | {} | {:.1} | {:.2} | {:.1} / {} | {} | {} | {} |",
+                    law.name(),
+                    if everything {
+                        "all"
+                    } else {
+                        "near the brush (LOD)"
+                    },
+                    o.setup,
+                    o.rtf,
+                    o.awake_mean,
+                    o.awake_peak,
+                    o.steps,
+                    o.touched,
+                    o.failures
+                );
+            }
+        }
+    }
+}
