@@ -10,11 +10,15 @@
 //! hand feels minus that. All quantities SI. Derivations and measured accuracy:
 //! `docs/contact.md`; validation: `tests/contact_mechanics.rs`.
 
+pub mod broad_phase;
 pub mod friction;
+pub mod neighbours;
 pub mod penalty;
 pub mod teeth;
 
+pub use broad_phase::{chord_pairs, ChordId, ChordPair, Reach, StrandSamples};
 pub use friction::{friction_coefficient, FrictionLaw};
+pub use neighbours::{neighbour_teeth, Neighbours};
 pub use penalty::{NormalForce, NormalLaw};
 pub use teeth::{distance_minima, Centreline, TeethMotion, ToothState};
 
@@ -49,6 +53,14 @@ pub enum ContactError {
         /// End (s).
         t1: f64,
     },
+    /// Two motions joined into one cover different frames.
+    #[error("teeth over the frame {frame:?} s cannot be joined with teeth over {other:?} s")]
+    FrameMismatch {
+        /// `(t0, t1)` of the first (s).
+        frame: (f64, f64),
+        /// `(t0, t1)` of the second (s).
+        other: (f64, f64),
+    },
     /// The two ends of a frame have different numbers of teeth.
     #[error(
         "the frame starts with {start} teeth and ends with {end}; they must be the same teeth"
@@ -68,6 +80,14 @@ pub enum ContactError {
         start: f64,
         /// Radius at `t1` (m).
         end: f64,
+    },
+    /// A strand's samples for the broad phase are unusable.
+    #[error("strand {strand}: {why}")]
+    Samples {
+        /// The strand.
+        strand: usize,
+        /// What is wrong.
+        why: String,
     },
     /// A contact parameter is out of range.
     #[error("contact parameter {name} = {value} is invalid: {why}")]

@@ -179,6 +179,30 @@ impl TeethMotion {
         })
     }
 
+    /// These teeth followed by `other`'s (e.g. a brush's and a strand's neighbours, see
+    /// [`super::neighbours`]): both over the same frame, or either held still (its teeth then
+    /// stay still over the other's frame).
+    pub fn join(&self, other: &TeethMotion) -> Result<Self, ContactError> {
+        let frame = match (self.duration == 0.0, other.duration == 0.0) {
+            (true, _) => other.frame(),
+            (false, true) => self.frame(),
+            (false, false) if self.frame() == other.frame() => self.frame(),
+            _ => {
+                let (t0, t1) = other.frame();
+                return Err(ContactError::FrameMismatch {
+                    frame: self.frame(),
+                    other: (t0, t1),
+                });
+            }
+        };
+        Ok(TeethMotion {
+            t0: frame.0,
+            duration: frame.1 - frame.0,
+            start: [&self.start[..], &other.start[..]].concat(),
+            end: [&self.end[..], &other.end[..]].concat(),
+        })
+    }
+
     /// Number of teeth.
     pub fn len(&self) -> usize {
         self.start.len()

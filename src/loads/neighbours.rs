@@ -1,0 +1,186 @@
+//! Contact between strands: each strand meets the chords of its neighbours as the moving solid
+//! capsules ("teeth") of a [`TeethContact`](super::TeethContact), over one frame.
+//!
+//! Per frame `[t0, t1]` (SI units throughout):
+//! 1. every strand is sampled at its frame-start state ([`sample_strand`]: points and their
+//!    velocities `J(s) v`, chords short enough that each strays from its arc by at most a
+//!    `sagitta`, [`SAGITTA_FRACTION`] of the radius by default);
+//! 2. the broad phase ([`super::chord_pairs`]) lists the chord pairs of different strands that
+//!    can come within reach during the frame;
+//! 3. [`neighbour_teeth`] hands each strand the chords of other strands paired with any of its
+//!    own, as capsules of the strand radius whose ends move linearly from their frame-start
+//!    positions at their frame-start velocities (the neighbour extrapolated); the strand's
+//!    own state stays implicit in its IDA problem, and `TeethContact` applies the penalty and
+//!    the friction against them (the narrow phase is its capsule-centreline search).
+//!
+//! What this guarantees:
+//! - no missed contact within the frame's assumption: while no strand point moves farther than
+//!   its chord's travel bound in the frame (`slack` included; checked afterwards with
+//!   [`super::broad_phase::travel_overrun`]), a chord left out of a strand's teeth cannot touch
+//!   its tube (`broad_phase`);
+//! - bounded penetration against a neighbour's extrapolated chord: the implicit penalty
+//!   (`penalty.rs`) holds a static load `F` at penetration `F / k + delta / 2` (`k` about
+//!   215 N/m, `delta` about 46 nm: 0.05 um per 10 uN), and an approach at relative speed `w`
+//!   is stopped by the contact's damping `c` within about `m w / c` (`m` the mass moved,
+//!   a few 1e-7 kg for a strand's end: 0.3 um at 1 m/s), both far below the radius;
+//! - no tunnelling while the chords' relative travel per frame stays below the reach: a pair
+//!   that approaches is in the list from the frame in which it comes within reach, and the
+//!   penalty acts from the first touch on. A penetration beyond the radius (a centreline
+//!   inside the neighbour's capsule core) is past what the penalty resolves: the normal can
+//!   flip and push the strands through; the travel bound and the penalty's range keep it out
+//!   of reach in practice, but nothing here enforces it;
+//! - exact chord geometry: the neighbour is the polyline of its samples, so its tube is
+//!   represented to the chords' sagitta (0.1 r by default).
+//!
+//! What it does not:
+//! - action = reaction holds only across frames: within a frame each strand reacts to the
+//!   other's *extrapolated* chord, so the two forces of a contact are equal and opposite only
+//!   as far as each strand's motion over the frame is the extrapolation of its start (exactly
+//!   for strands at rest, to `O(a dt^2)` of the position otherwise, `a` the acceleration);
+//! - the neighbours do not move in response within a frame (explicit coupling between the
+//!   strands, implicit within each): a stack of strands resting on each other is held by
+//!   forces that lag by a frame, and a pair pressed together separates by up to twice its
+//!   penetration per frame (each side removes all of it);
+//! - a strand does not meet itself (self-contact of a curl is not listed);
+//! - parallel strands lying along each other make a line contact, represented by one or more
+//!   point contacts per neighbour chord (at the distance minima), not a distributed pressure.
+
+use super::broad_phase::{ChordId, ChordPair, StrandSamples};
+use super::{ContactError, TeethMotion};
+use crate::haptics::Capsule;
+use crate::model::kinematics::{placements, Darboux};
+use crate::model::scalar::Dual;
+use crate::model::StrandModel;
+use nalgebra::{Point3, Vector3};
+
+/// The default sagitta of the sampled chords, as a fraction of the strand radius: a neighbour
+/// is represented by its chords to 0.1 r (4.5 um).
+pub const SAGITTA_FRACTION: f64 = 0.1;
+/// Most chords per helical segment (a cap for extremely curly segments).
+pub const MAX_CHORDS_PER_SEGMENT: usize = 64;
+
+/// Samples strand `strand` (`model` at curvatures `q`, rates `v`) for the broad phase: each
+/// segment is cut into `ceil(l sqrt(|w| / (8 sagitta)))` equal chords (at least 1, at most
+/// [`MAX_CHORDS_PER_SEGMENT`]; `|w|` the norm of its Darboux vector, which bounds the
+/// centreline's curvature, so each chord strays from its arc by at most `|w| l_c^2 / 8 <=
+/// sagitta`), with each sample's point and velocity `J(s) v` from one directional-derivative
+/// pass of the kinematics. `sagitta` (m) must be finite and `> 0`.
+pub fn sample_strand(
+    strand: usize,
+    model: &StrandModel,
+    q: &[f64],
+    v: &[f64],
+    sagitta: f64,
+) -> Result<StrandSamples, ContactError> {
+    if !(sagitta.is_finite() && sagitta > 0.0) {
+        return Err(ContactError::Parameter {
+            name: "sagitta",
+            value: sagitta,
+            why: "must be finite and > 0",
+        });
+    }
+    if q.len() != model.dofs() || v.len() != model.dofs() {
+        return Err(ContactError::Samples {
+            strand,
+            why: format!(
+                "state has {} + {} entries, the strand has {} coordinates",
+                q.len(),
+                v.len(),
+                model.dofs()
+            ),
+        });
+    }
+    let qd: Vec<Dual<f64>> = q.iter().zip(v).map(|(&x, &dx)| Dual::new(x, dx)).collect();
+    let starts = placements(model, &qd);
+    let per = model.coords_per_segment();
+    let arc_starts = model.segment_starts();
+    let (mut arclength, mut points, mut velocities) = (vec![], vec![], vec![]);
+    let mut push = |s: f64, p: [Dual<f64>; 3]| {
+        arclength.push(s);
+        points.push(Vector3::from(p.map(|x| x.re)));
+        velocities.push(Vector3::from(p.map(|x| x.eps)));
+    };
+    for (seg, &l) in model.lengths.iter().enumerate() {
+        let w = q[per * seg..per * (seg + 1)]
+            .iter()
+            .map(|k| k * k)
+            .sum::<f64>()
+            .sqrt();
+        let chords = (l * (w / (8.0 * sagitta)).sqrt()).ceil();
+        let chords = if chords.is_finite() {
+            (chords as usize).clamp(1, MAX_CHORDS_PER_SEGMENT)
+        } else {
+            MAX_CHORDS_PER_SEGMENT
+        };
+        let map = Darboux::of(model, &qd, seg);
+        for i in 0..chords {
+            let u = l * i as f64 / chords as f64;
+            push(arc_starts[seg] + u, starts[seg].then(&map.map(u)).point.0);
+        }
+    }
+    push(model.length(), starts[model.segments()].point.0);
+    StrandSamples::new(strand, arclength, points, velocities)
+}
+
+/// One strand's neighbours over a frame: tooth `k` of `motion` is chord `chords[k]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Neighbours {
+    /// The other strands' chords this strand meets, sorted.
+    pub chords: Vec<ChordId>,
+    /// Their capsules of the strand radius over the frame, extrapolated from its start.
+    pub motion: TeethMotion,
+}
+
+/// The teeth every strand meets over `[t0, t1]` (s): for each pair of `pairs`, strand
+/// `a.strand` gets chord `b` and strand `b.strand` chord `a`, as capsules of `strand_radius`
+/// (m) whose ends move from their frame-start points at their frame-start velocities. One
+/// entry per strand of `strands` (empty where it has no neighbour).
+pub fn neighbour_teeth(
+    strands: &[StrandSamples],
+    pairs: &[ChordPair],
+    strand_radius: f64,
+    t0: f64,
+    t1: f64,
+) -> Result<Vec<Neighbours>, ContactError> {
+    let mut chords: Vec<Vec<ChordId>> = vec![Vec::new(); strands.len()];
+    for p in pairs {
+        for (me, other) in [(p.a, p.b), (p.b, p.a)] {
+            if me.strand >= strands.len() || other.chord >= chords_of(strands, other) {
+                return Err(ContactError::Samples {
+                    strand: me.strand.max(other.strand),
+                    why: format!("pair {p:?} names a chord that the samples do not have"),
+                });
+            }
+            chords[me.strand].push(other);
+        }
+    }
+    let dt = t1 - t0;
+    chords
+        .into_iter()
+        .map(|mut list| {
+            list.sort_unstable();
+            list.dedup();
+            let capsule = |id: &ChordId, at: f64| {
+                let s = &strands[id.strand];
+                let (a, b) = s.chord(id.chord);
+                let (va, vb) = (s.velocities()[id.chord], s.velocities()[id.chord + 1]);
+                Capsule {
+                    a: Point3::from(a + va * at),
+                    b: Point3::from(b + vb * at),
+                    radius: strand_radius,
+                }
+            };
+            let start = list.iter().map(|id| capsule(id, 0.0)).collect();
+            let end = list.iter().map(|id| capsule(id, dt)).collect();
+            Ok(Neighbours {
+                motion: TeethMotion::new(t0, start, t1, end)?,
+                chords: list,
+            })
+        })
+        .collect()
+}
+
+/// Chords of the strand of `id`, zero if there is no such strand.
+fn chords_of(strands: &[StrandSamples], id: ChordId) -> usize {
+    strands.get(id.strand).map_or(0, StrandSamples::chords)
+}
