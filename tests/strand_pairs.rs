@@ -7,7 +7,8 @@ use hairhandle::head::{grow, Ellipsoid, GuideSpec, Region, Style};
 use hairhandle::loads::broad_phase::{closest_points, segment_distance, travel_overrun};
 use hairhandle::loads::neighbours::sample_strand;
 use hairhandle::loads::{
-    chord_pairs, neighbour_teeth, ChordId, ChordPair, ContactError, Reach, StrandSamples,
+    chord_pairs, neighbour_teeth, ChordId, ChordPair, ContactError, Extrapolation, Reach,
+    StrandSamples,
 };
 use hairhandle::model::kinematics::centreline;
 use hairhandle::model::{HairType, StrandModel};
@@ -393,7 +394,7 @@ fn neighbours_get_each_others_chords_extrapolated() {
     };
     let pairs = chord_pairs(&strands, &reach).unwrap();
     assert_eq!(pairs.len(), 1);
-    let teeth = neighbour_teeth(&strands, &pairs, r, 0.1, 0.11).unwrap();
+    let teeth = neighbour_teeth(&strands, &pairs, r, (0.1, 0.11), Extrapolation::Linear).unwrap();
     assert_eq!(
         teeth[0].chords,
         vec![ChordId {
@@ -426,7 +427,7 @@ fn neighbours_get_each_others_chords_extrapolated() {
         },
     }];
     assert!(matches!(
-        neighbour_teeth(&strands, &bad, r, 0.1, 0.11),
+        neighbour_teeth(&strands, &bad, r, (0.1, 0.11), Extrapolation::Linear),
         Err(ContactError::Samples { strand: 1, .. })
     ));
     // The travel check: a sample that moved farther than its bound shows as an overrun.

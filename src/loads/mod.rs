@@ -18,7 +18,7 @@ pub mod teeth;
 
 pub use broad_phase::{chord_pairs, ChordId, ChordPair, Reach, StrandSamples};
 pub use friction::{friction_coefficient, FrictionLaw};
-pub use neighbours::{neighbour_teeth, Neighbours};
+pub use neighbours::{neighbour_teeth, Extrapolation, Neighbours};
 pub use penalty::{NormalForce, NormalLaw};
 pub use teeth::{distance_minima, Centreline, TeethMotion, ToothState};
 
@@ -283,14 +283,16 @@ impl TeethContact {
         let length = dynamics.model().length();
         let candidates: Vec<(usize, f64, Vector3<f64>)> = {
             let line = Centreline::new(dynamics.model(), q);
-            (0..self.motion.len())
-                .flat_map(|k| {
-                    let tooth = self.motion.tooth(k, t);
-                    let minima = distance_minima(&line, &tooth, tooth.radius + radius);
-                    minima.into_iter().map(move |s| (k, s))
-                })
-                .map(|(k, s)| (k, s, line.at(s).1))
-                .collect()
+            let found = (0..self.motion.len()).flat_map(|k| {
+                let tooth = self.motion.tooth(k, t);
+                let minima = distance_minima(&line, &tooth, tooth.radius + radius);
+                minima.into_iter().map(move |s| (k, s))
+            });
+            if self.motion.is_grouped() {
+                self.deepest_per_body(&line, t, found.collect())
+            } else {
+                found.map(|(k, s)| (k, s, line.at(s).1)).collect()
+            }
         };
         self.contacts.clear();
         let mut jac = std::mem::take(&mut self.jac);
@@ -312,6 +314,47 @@ impl TeethContact {
             }
         }
         self.jac = jac;
+    }
+
+    /// Of the minima `(tooth, s)` of teeth of one body within `2 (R + r)` of arclength of each
+    /// other (two chords meeting where the strand crosses their shared vertex), the deepest,
+    /// with the tangent there; sorted by body and arclength.
+    fn deepest_per_body(
+        &self,
+        line: &Centreline<'_>,
+        t: f64,
+        found: Vec<(usize, f64)>,
+    ) -> Vec<(usize, f64, Vector3<f64>)> {
+        let radius = self.params.strand_radius;
+        let mut found: Vec<(usize, usize, f64, f64, Vector3<f64>)> = found
+            .into_iter()
+            .map(|(k, s)| {
+                let tooth = self.motion.tooth(k, t);
+                let (r, tangent) = line.at(s);
+                let depth = tooth.radius + radius - tooth.distance(&r);
+                (self.motion.group(k), k, s, depth, tangent)
+            })
+            .collect();
+        found.sort_by(|a, b| a.0.cmp(&b.0).then(a.2.total_cmp(&b.2)));
+        let mut kept: Vec<(usize, usize, f64, f64, Vector3<f64>)> = Vec::new();
+        for c in found {
+            match kept.last_mut() {
+                Some(last)
+                    if last.0 == c.0
+                        && last.1 != c.1
+                        && c.2 - last.2 <= {
+                            let tooth = self.motion.tooth(c.1, t);
+                            2.0 * (tooth.radius + radius)
+                        } =>
+                {
+                    if c.3 > last.3 {
+                        *last = c;
+                    }
+                }
+                _ => kept.push(c),
+            }
+        }
+        kept.into_iter().map(|(_, k, s, _, t)| (k, s, t)).collect()
     }
 
     /// The contact of tooth `k` at arclength `s` with the strand there (`at`); `None` unless the

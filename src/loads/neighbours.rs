@@ -11,7 +11,9 @@
 //!    own, as capsules of the strand radius whose ends move linearly from their frame-start
 //!    positions at their frame-start velocities (the neighbour extrapolated); the strand's
 //!    own state stays implicit in its IDA problem, and `TeethContact` applies the penalty and
-//!    the friction against them (the narrow phase is its capsule-centreline search).
+//!    the friction against them (the narrow phase is its capsule-centreline search). The
+//!    chords of one neighbour are one body ([`TeethMotion::grouped`]): where the strand
+//!    crosses the vertex two of them share, only the deeper contact acts, not both.
 //!
 //! What this guarantees:
 //! - no missed contact within the frame's assumption: while no strand point moves farther than
@@ -79,27 +81,10 @@ pub fn sample_strand(
             why: "must be finite and > 0",
         });
     }
-    if q.len() != model.dofs() || v.len() != model.dofs() {
-        return Err(ContactError::Samples {
-            strand,
-            why: format!(
-                "state has {} + {} entries, the strand has {} coordinates",
-                q.len(),
-                v.len(),
-                model.dofs()
-            ),
-        });
-    }
-    let qd: Vec<Dual<f64>> = q.iter().zip(v).map(|(&x, &dx)| Dual::new(x, dx)).collect();
-    let starts = placements(model, &qd);
+    check_state(strand, model, q, v)?;
     let per = model.coords_per_segment();
     let arc_starts = model.segment_starts();
-    let (mut arclength, mut points, mut velocities) = (vec![], vec![], vec![]);
-    let mut push = |s: f64, p: [Dual<f64>; 3]| {
-        arclength.push(s);
-        points.push(Vector3::from(p.map(|x| x.re)));
-        velocities.push(Vector3::from(p.map(|x| x.eps)));
-    };
+    let mut arclength = Vec::new();
     for (seg, &l) in model.lengths.iter().enumerate() {
         let w = q[per * seg..per * (seg + 1)]
             .iter()
@@ -112,14 +97,58 @@ pub fn sample_strand(
         } else {
             MAX_CHORDS_PER_SEGMENT
         };
-        let map = Darboux::of(model, &qd, seg);
-        for i in 0..chords {
-            let u = l * i as f64 / chords as f64;
-            push(arc_starts[seg] + u, starts[seg].then(&map.map(u)).point.0);
-        }
+        arclength.extend((0..chords).map(|i| arc_starts[seg] + l * i as f64 / chords as f64));
     }
-    push(model.length(), starts[model.segments()].point.0);
+    arclength.push(model.length());
+    sample_at(strand, model, q, v, arclength)
+}
+
+/// Samples strand `strand` (`model` at curvatures `q`, rates `v`) at the given increasing
+/// `arclength`s (m), e.g. at a frame's end where it was sampled at its start
+/// ([`super::broad_phase::travel_overrun`]): points and velocities `J(s) v` from one
+/// directional-derivative pass of the kinematics.
+pub fn sample_at(
+    strand: usize,
+    model: &StrandModel,
+    q: &[f64],
+    v: &[f64],
+    arclength: Vec<f64>,
+) -> Result<StrandSamples, ContactError> {
+    check_state(strand, model, q, v)?;
+    let qd: Vec<Dual<f64>> = q.iter().zip(v).map(|(&x, &dx)| Dual::new(x, dx)).collect();
+    let starts = placements(model, &qd);
+    let (mut points, mut velocities) = (vec![], vec![]);
+    for &s in &arclength {
+        let (seg, u) = model.locate(s);
+        let p = starts[seg]
+            .then(&Darboux::of(model, &qd, seg).map(u))
+            .point
+            .0;
+        points.push(Vector3::from(p.map(|x| x.re)));
+        velocities.push(Vector3::from(p.map(|x| x.eps)));
+    }
     StrandSamples::new(strand, arclength, points, velocities)
+}
+
+/// A state `(q, v)` of `model`'s size, or an error naming `strand`.
+fn check_state(
+    strand: usize,
+    model: &StrandModel,
+    q: &[f64],
+    v: &[f64],
+) -> Result<(), ContactError> {
+    if q.len() == model.dofs() && v.len() == model.dofs() {
+        return Ok(());
+    }
+    Err(ContactError::Samples {
+        strand,
+        why: format!(
+            "state has {} + {} entries, the strand has {} coordinates",
+            q.len(),
+            v.len(),
+            model.dofs()
+        ),
+    })
 }
 
 /// One strand's neighbours over a frame: tooth `k` of `motion` is chord `chords[k]`.
@@ -131,16 +160,26 @@ pub struct Neighbours {
     pub motion: TeethMotion,
 }
 
+/// How a neighbour's chords move over the frame, from their frame-start samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Extrapolation {
+    /// Held at their frame-start points (zero-order hold; the teeth have no velocity, so
+    /// friction and damping act on the strand's own velocity).
+    Held,
+    /// Moving at the samples' frame-start velocities (first order).
+    Linear,
+}
+
 /// The teeth every strand meets over `[t0, t1]` (s): for each pair of `pairs`, strand
 /// `a.strand` gets chord `b` and strand `b.strand` chord `a`, as capsules of `strand_radius`
-/// (m) whose ends move from their frame-start points at their frame-start velocities. One
+/// (m) whose ends start at their frame-start points and move as `extrapolation` says. One
 /// entry per strand of `strands` (empty where it has no neighbour).
 pub fn neighbour_teeth(
     strands: &[StrandSamples],
     pairs: &[ChordPair],
     strand_radius: f64,
-    t0: f64,
-    t1: f64,
+    (t0, t1): (f64, f64),
+    extrapolation: Extrapolation,
 ) -> Result<Vec<Neighbours>, ContactError> {
     let mut chords: Vec<Vec<ChordId>> = vec![Vec::new(); strands.len()];
     for p in pairs {
@@ -154,7 +193,10 @@ pub fn neighbour_teeth(
             chords[me.strand].push(other);
         }
     }
-    let dt = t1 - t0;
+    let dt = match extrapolation {
+        Extrapolation::Held => 0.0,
+        Extrapolation::Linear => t1 - t0,
+    };
     chords
         .into_iter()
         .map(|mut list| {
@@ -172,8 +214,9 @@ pub fn neighbour_teeth(
             };
             let start = list.iter().map(|id| capsule(id, 0.0)).collect();
             let end = list.iter().map(|id| capsule(id, dt)).collect();
+            let groups = list.iter().map(|id| id.strand).collect();
             Ok(Neighbours {
-                motion: TeethMotion::new(t0, start, t1, end)?,
+                motion: TeethMotion::new(t0, start, t1, end)?.grouped(groups)?,
                 chords: list,
             })
         })

@@ -80,6 +80,8 @@ pub struct TeethMotion {
     duration: f64,
     start: Vec<Capsule>,
     end: Vec<Capsule>,
+    /// The body each tooth belongs to, if teeth were grouped ([`TeethMotion::grouped`]).
+    groups: Option<Vec<usize>>,
 }
 
 impl TeethMotion {
@@ -116,6 +118,7 @@ impl TeethMotion {
             duration: t1 - t0,
             start,
             end,
+            groups: None,
         })
     }
 
@@ -129,6 +132,7 @@ impl TeethMotion {
             duration: 0.0,
             end: teeth.clone(),
             start: teeth,
+            groups: None,
         })
     }
 
@@ -176,6 +180,10 @@ impl TeethMotion {
             duration: self.duration,
             start: keep.iter().map(|&k| self.start[k]).collect(),
             end: keep.iter().map(|&k| self.end[k]).collect(),
+            groups: self
+                .groups
+                .as_ref()
+                .map(|g| keep.iter().map(|&k| g[k]).collect()),
         })
     }
 
@@ -195,12 +203,45 @@ impl TeethMotion {
                 });
             }
         };
+        // Groups stay apart: the other's are numbered after this one's.
+        let groups = (self.groups.is_some() || other.groups.is_some()).then(|| {
+            let own: Vec<usize> = (0..self.len()).map(|k| self.group(k)).collect();
+            let offset = own.iter().max().map_or(0, |g| g + 1);
+            let theirs = (0..other.len()).map(|k| offset + other.group(k));
+            own.iter().copied().chain(theirs).collect()
+        });
         Ok(TeethMotion {
             t0: frame.0,
             duration: frame.1 - frame.0,
             start: [&self.start[..], &other.start[..]].concat(),
             end: [&self.end[..], &other.end[..]].concat(),
+            groups,
         })
+    }
+
+    /// The same teeth with tooth `k` part of body `groups[k]`: the consecutive chords of one
+    /// neighbour strand. Where two teeth of one body touch the strand at nearly the same place
+    /// (a crossing at or near the vertex shared by two chords), only the deeper contact acts,
+    /// so that the union of the capsules, not each capsule, is what the strand meets.
+    pub fn grouped(mut self, groups: Vec<usize>) -> Result<Self, ContactError> {
+        if groups.len() != self.len() {
+            return Err(ContactError::TeethCount {
+                start: self.len(),
+                end: groups.len(),
+            });
+        }
+        self.groups = Some(groups);
+        Ok(self)
+    }
+
+    /// The body of tooth `k` (its own index unless grouped).
+    pub fn group(&self, k: usize) -> usize {
+        self.groups.as_ref().map_or(k, |g| g[k])
+    }
+
+    /// Whether the teeth were grouped into bodies.
+    pub fn is_grouped(&self) -> bool {
+        self.groups.is_some()
     }
 
     /// Number of teeth.
