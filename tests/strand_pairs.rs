@@ -501,3 +501,47 @@ fn bad_samples_and_reaches_are_refused_by_name() {
         }
     ));
 }
+
+#[test]
+fn joined_teeth_are_the_parts_teeth_with_their_bodies_apart() {
+    use hairhandle::haptics::Capsule;
+    use hairhandle::loads::TeethMotion;
+    use nalgebra::Point3;
+    let capsule = |x: f64, radius: f64| Capsule {
+        a: Point3::new(x, 0.0, 0.0),
+        b: Point3::new(x, 0.01, 0.0),
+        radius,
+    };
+    let brush = TeethMotion::still(vec![capsule(0.0, 7.5e-4), capsule(0.01, 7.5e-4)]).unwrap();
+    let moved = vec![capsule(0.021, 4e-5), capsule(0.031, 4e-5)];
+    let chords = TeethMotion::new(
+        0.1,
+        vec![capsule(0.02, 4e-5), capsule(0.03, 4e-5)],
+        0.11,
+        moved,
+    )
+    .unwrap()
+    .grouped(vec![3, 3])
+    .unwrap();
+    let joined = brush.join(&chords).unwrap();
+    assert_eq!(joined.len(), 4);
+    assert_eq!(joined.frame(), (0.1, 0.11));
+    for t in [0.1, 0.105, 0.11] {
+        // The brush's teeth held still over the chords' frame, the chords moving as before.
+        assert_eq!(joined.tooth(1, t).a, brush.tooth(1, t).a);
+        assert_eq!(joined.tooth(1, t).va, Vector3::zeros());
+        assert_eq!(joined.tooth(3, t), chords.tooth(1, t));
+    }
+    // The brush's teeth are bodies 0 and 1, the chords' one body after them.
+    let groups: Vec<usize> = (0..4).map(|k| joined.group(k)).collect();
+    assert_eq!(groups, vec![0, 1, 5, 5]);
+    let other = TeethMotion::new(
+        0.2,
+        vec![capsule(0.0, 1e-4)],
+        0.21,
+        vec![capsule(0.0, 1e-4)],
+    );
+    let err = chords.join(&other.unwrap()).unwrap_err();
+    assert!(matches!(err, ContactError::FrameMismatch { .. }), "{err}");
+    assert!(chords.grouped(vec![0]).is_err());
+}
