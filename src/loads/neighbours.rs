@@ -8,44 +8,46 @@
 //! 2. the broad phase ([`super::chord_pairs`]) lists the chord pairs of different strands that
 //!    can come within reach during the frame;
 //! 3. [`neighbour_teeth`] hands each strand the chords of other strands paired with any of its
-//!    own, as capsules of the strand radius whose ends move linearly from their frame-start
-//!    positions at their frame-start velocities (the neighbour extrapolated); the strand's
-//!    own state stays implicit in its IDA problem, and `TeethContact` applies the penalty and
-//!    the friction against them (the narrow phase is its capsule-centreline search). The
-//!    chords of one neighbour are one body ([`TeethMotion::grouped`]): where the strand
-//!    crosses the vertex two of them share, only the deeper contact acts, not both.
+//!    own, as capsules of the strand radius starting at their frame-start points and either
+//!    held there ([`Extrapolation::Held`], the one to use) or moving at their frame-start
+//!    velocities ([`Extrapolation::Linear`]); the strand's own state stays implicit in its IDA
+//!    problem, and `TeethContact` applies the penalty and the friction against them (the
+//!    narrow phase is its capsule-centreline search). The chords of one neighbour are one
+//!    body ([`TeethMotion::grouped`]): where the strand crosses the vertex two of them share,
+//!    only the deeper contact acts, not both.
 //!
 //! What this guarantees:
 //! - no missed contact within the frame's assumption: while no strand point moves farther than
 //!   its chord's travel bound in the frame (`slack` included; checked afterwards with
 //!   [`super::broad_phase::travel_overrun`]), a chord left out of a strand's teeth cannot touch
 //!   its tube (`broad_phase`);
-//! - bounded penetration against a neighbour's extrapolated chord: the implicit penalty
-//!   (`penalty.rs`) holds a static load `F` at penetration `F / k + delta / 2` (`k` about
-//!   215 N/m, `delta` about 46 nm: 0.05 um per 10 uN), and an approach at relative speed `w`
-//!   is stopped by the contact's damping `c` within about `m w / c` (`m` the mass moved,
-//!   a few 1e-7 kg for a strand's end: 0.3 um at 1 m/s), both far below the radius;
+//! - bounded penetration against a neighbour's chord: the implicit penalty (`penalty.rs`)
+//!   holds a static load `F` at penetration `F / k + delta / 2` (`k` about 215 N/m, `delta`
+//!   about 46 nm: 0.05 um per 10 uN), and an approach at relative speed `w` is stopped by the
+//!   contact's damping `c` within about `m w / c` (`m` the mass moved, a few 1e-7 kg: 0.3 um
+//!   at 1 m/s), both far below the radius; measured in `tests/strand_contact.rs` (a mat of 20
+//!   guides: closest centrelines 2 r - 1.8 um);
 //! - no tunnelling while the chords' relative travel per frame stays below the reach: a pair
 //!   that approaches is in the list from the frame in which it comes within reach, and the
 //!   penalty acts from the first touch on. A penetration beyond the radius (a centreline
 //!   inside the neighbour's capsule core) is past what the penalty resolves: the normal can
-//!   flip and push the strands through; the travel bound and the penalty's range keep it out
-//!   of reach in practice, but nothing here enforces it;
-//! - exact chord geometry: the neighbour is the polyline of its samples, so its tube is
-//!   represented to the chords' sagitta (0.1 r by default).
+//!   flip and push the strands through; nothing here enforces it;
+//! - the neighbour's tube to the chords' sagitta (0.1 r by default).
 //!
 //! What it does not:
-//! - action = reaction holds only across frames: within a frame each strand reacts to the
-//!   other's *extrapolated* chord, so the two forces of a contact are equal and opposite only
-//!   as far as each strand's motion over the frame is the extrapolation of its start (exactly
-//!   for strands at rest, to `O(a dt^2)` of the position otherwise, `a` the acceleration);
-//! - the neighbours do not move in response within a frame (explicit coupling between the
-//!   strands, implicit within each): a stack of strands resting on each other is held by
-//!   forces that lag by a frame, and a pair pressed together separates by up to twice its
-//!   penetration per frame (each side removes all of it);
-//! - a strand does not meet itself (self-contact of a curl is not listed);
-//! - parallel strands lying along each other make a line contact, represented by one or more
-//!   point contacts per neighbour chord (at the distance minima), not a distributed pressure.
+//! - action = reaction within a frame: each strand meets the other's chord as it was at the
+//!   frame start and yields to it by its penetration per frame only, so a strand resting on
+//!   another is held up by the other's frozen chord, which in turn carries little of the load
+//!   (measured: the rail under a resting strand carries 1e-3 of the reaction after 0.3 s). A
+//!   shared implicit solve (or Gauss-Seidel sweeps) of the strands in contact would;
+//! - relative friction under [`Extrapolation::Held`]: friction and normal damping act on the
+//!   strand's own velocity, as if the neighbour stood still;
+//! - stability under [`Extrapolation::Linear`]: each strand slaved to the other's extrapolated
+//!   chord is a lag recurrence with a root of modulus above 1; measured, resting contacts
+//!   chatter and a falling mat overruns its travel bounds (`docs/contact.md`);
+//! - self-contact of a strand (a curl meeting itself is not listed);
+//! - line contacts: parallel strands lying along each other meet at the chords' distance
+//!   minima, not under a distributed pressure.
 
 use super::broad_phase::{ChordId, ChordPair, StrandSamples};
 use super::{ContactError, TeethMotion};
