@@ -6,8 +6,8 @@
 use hairhandle::haptics::{Brush, Capsule};
 use hairhandle::head::{Ellipsoid, GuideSpec, Head, Region, Style};
 use hairhandle::interaction::{
-    triple_buffer, ContactCommand, ControlState, ForceLaw, SimConfig, SimLoop, ToolState,
-    WispConfig,
+    settle_on_scalp, triple_buffer, ContactCommand, ControlState, ForceLaw, LodConfig, SimConfig,
+    SimLoop, ToolState, WispConfig,
 };
 use hairhandle::loads::{ContactParams, ScalpContact};
 use hairhandle::model::kinematics::polyline;
@@ -187,7 +187,8 @@ fn a_comb_stroke_through_a_small_head_leaves_no_guide_inside_it() {
 }
 
 /// The loop built from a head scene (what the demo calls): the scene's guides, hair type,
-/// model and fibres, every guide at its rest shape.
+/// model and fibres; each guide starts at rest on the scalp where the statics solve converges
+/// ([`settle_on_scalp`]) and sleeps, the others at their rest shape, awake.
 #[test]
 fn the_loop_takes_a_head_from_a_scene() {
     let path = concat!(
@@ -200,10 +201,78 @@ fn the_loop_takes_a_head_from_a_scene() {
     assert_eq!(config.wisp.fibres, head.fibres);
     assert_eq!(config.hair, head.head.spec.hair);
     let (_tx, rx) = triple_buffer(ContactCommand::initial(config.hair));
+    let params = ContactParams::for_hair(config.hair);
+    let kind = config.solver;
     let sim = SimLoop::new(config, rx, Vec::new(), 0.0).expect("simulation");
     assert_eq!(sim.frame().strands.len(), scene.strands.len());
+    let mut settled = 0;
     for (i, (model, q0)) in scene.strands.iter().enumerate() {
         assert_eq!(sim.strand_model(i).unwrap().root, model.root);
-        assert_eq!(sim.strand_state(i).unwrap().0, &q0[..]);
+        // The loop's own model (the scene's plus the wisp's rotational inertia, which selects
+        // other kernels: Newton's convergence near its tolerance can differ at rounding level).
+        let at_rest = settle_on_scalp(sim.strand_model(i).unwrap(), head.head.scalp, params, kind);
+        settled += usize::from(at_rest.is_some());
+        assert_eq!(sim.is_awake(i), at_rest.is_none(), "guide {i}");
+        assert_eq!(
+            sim.strand_state(i).unwrap().0,
+            &at_rest.unwrap_or(q0.clone())[..]
+        );
     }
+    println!("{settled} of {} guides start at rest", scene.strands.len());
+}
+
+/// A guide that starts at rest on the scalp is at an equilibrium of the dynamics with the scalp
+/// contact: simulated (every strand awake), it does not move.
+#[test]
+fn guides_settled_on_the_scalp_stay_put() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/heads/small.toml"
+    );
+    let scene = hairhandle::scene::Scene::load(std::path::Path::new(path)).unwrap();
+    let head = scene.head.as_ref().unwrap();
+    let config = SimConfig {
+        lod: LodConfig {
+            everything: true,
+            ..LodConfig::default()
+        },
+        ..SimConfig::default().with_head(head)
+    };
+    let params = ContactParams::for_hair(config.hair);
+    let kind = config.solver;
+    let hair = config.hair;
+    let (_tx, rx) = triple_buffer(ContactCommand::initial(hair));
+    let mut sim = SimLoop::new(config, rx, Vec::new(), 0.0).expect("simulation");
+    let settled: Vec<bool> = (0..scene.strands.len())
+        .map(|i| {
+            settle_on_scalp(sim.strand_model(i).unwrap(), head.head.scalp, params, kind).is_some()
+        })
+        .collect();
+    assert!(settled.iter().any(|&s| s), "some guide settles");
+    let start: Vec<Vec<Point3<f64>>> = sim
+        .frame()
+        .strands
+        .iter()
+        .map(|s| s.points.clone())
+        .collect();
+    // 50 ms with the tool far away.
+    let far = Vector3::new(1.0, 1.0, 1.0);
+    for k in 1..=25u64 {
+        let t = k as f64 * FRAME;
+        sim.step_with(&command(hair, k, t, far, Vector3::zeros()), &mut || t);
+    }
+    assert_eq!(sim.frame().failures, 0);
+    let moved = sim
+        .frame()
+        .strands
+        .iter()
+        .zip(&start)
+        .zip(&settled)
+        .filter(|(_, &s)| s)
+        .flat_map(|((now, then), _)| now.points.iter().zip(then).map(|(a, b)| (a - b).norm()))
+        .fold(0.0, f64::max);
+    println!("settled guides moved at most {moved:.3e} m in 50 ms");
+    // An equilibrium to a residual of 1e-10 EI moves a 15 cm guide by about that over its
+    // stiffness: far below a micrometre. Bound: 1 um (a seventieth of a fibre's diameter).
+    assert!(moved < 1e-6, "{moved} m");
 }

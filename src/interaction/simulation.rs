@@ -99,7 +99,8 @@ impl Default for SimConfig {
 
 impl SimConfig {
     /// The loop for the head of a scene ([`crate::scene::HeadScene`]): its guides, hair type,
-    /// model and fibres per guide; every other option as in `self`.
+    /// model and fibres per guide, with the level of detail on ([`LodConfig::default`]: the
+    /// guides far from the brush sleep); every other option as in `self`.
     pub fn with_head(self, head: &crate::scene::HeadScene) -> SimConfig {
         SimConfig {
             hair: head.head.spec.hair,
@@ -110,6 +111,10 @@ impl SimConfig {
                 ..self.wisp
             },
             head: Some(head.head),
+            lod: LodConfig {
+                everything: false,
+                ..self.lod
+            },
             ..self
         }
     }
