@@ -192,7 +192,7 @@ fn main() {
             for everything in [false, true] {
                 let o = run(n, law, everything, seconds);
                 println!(
-                    "| {n} | {} | {} | {:.1} | {:.2} | {:.1} / {} | {} | {} | {} |",
+                    "| {n} | {} | {} | {:.1} | {:.3} | {:.1} / {} | {} | {} | {} |",
                     law.name(),
                     if everything {
                         "all"
