@@ -5,7 +5,9 @@
 //! of the stroke (simulated time / wall time, on all cores), the awake strands and IDA's work.
 //!
 //! `cargo bench --bench head_lod` (guides `HAIRHANDLE_HEAD_GUIDES=50,100,300,1000`, laws
-//! `HAIRHANDLE_HEAD_LAWS=paper,contact`, stroke length `HAIRHANDLE_HEAD_SECONDS=1`; the full
+//! `HAIRHANDLE_HEAD_LAWS=paper,contact`, stroke length `HAIRHANDLE_HEAD_SECONDS=1`, contact
+//! between the guides `HAIRHANDLE_HEAD_PAIRS=on` (`on,off` for both, as a head from a scene
+//! has it on); the full
 //! run of 1000 guides with everything simulated takes minutes). The loop is driven frame by
 //! frame in 2 ms frames as the haptic clock would, without the haptic thread, so the figures
 //! are the simulation's own capacity; `haptic_loop` measures the 1 kHz thread beside it.
@@ -50,7 +52,7 @@ fn head(n: usize) -> Head {
     }
 }
 
-fn config(n: usize, law: ForceLaw, everything: bool) -> SimConfig {
+fn config(n: usize, law: ForceLaw, everything: bool, strand_contact: bool) -> SimConfig {
     SimConfig {
         wisp: WispConfig {
             fibres: 300.0,
@@ -67,6 +69,7 @@ fn config(n: usize, law: ForceLaw, everything: bool) -> SimConfig {
             everything,
             ..LodConfig::default()
         },
+        strand_contact,
         ..SimConfig::default()
     }
 }
@@ -86,6 +89,8 @@ struct Outcome {
     steps: u64,
     failures: u64,
     touched: usize,
+    pairs_peak: usize,
+    fallbacks: u64,
 }
 
 /// The strand whose sample is nearest `x`, and the sample's place as a fraction of the strand's
@@ -107,8 +112,8 @@ fn nearest(frame: &StrandFrame, x: &Vector3<f64>) -> Option<(usize, f64)> {
         .map(|(_, strand, k, n)| (strand, k as f64 / (n.max(2) - 1) as f64))
 }
 
-fn run(n: usize, law: ForceLaw, everything: bool, seconds: f64) -> Outcome {
-    let c = config(n, law, everything);
+fn run(n: usize, law: ForceLaw, everything: bool, pairs: bool, seconds: f64) -> Outcome {
+    let c = config(n, law, everything, pairs);
     let hair = c.hair;
     let (_tx, rx) = triple_buffer(ContactCommand::initial(hair));
     let t0 = Instant::now();
@@ -116,6 +121,7 @@ fn run(n: usize, law: ForceLaw, everything: bool, seconds: f64) -> Outcome {
     let setup = t0.elapsed().as_secs_f64();
     let frames = (seconds / FRAME).round() as u64;
     let (mut awake_sum, mut awake_peak, mut touched) = (0usize, 0usize, 0usize);
+    let mut pairs_peak = 0;
     let start = Instant::now();
     for k in 1..=frames {
         let t = k as f64 * FRAME;
@@ -149,6 +155,7 @@ fn run(n: usize, law: ForceLaw, everything: bool, seconds: f64) -> Outcome {
         if f.reaction.is_some() {
             touched += 1;
         }
+        pairs_peak = pairs_peak.max(f.strand_pairs);
     }
     let wall = start.elapsed().as_secs_f64();
     let f = sim.frame();
@@ -160,6 +167,8 @@ fn run(n: usize, law: ForceLaw, everything: bool, seconds: f64) -> Outcome {
         steps: f.counters.ida_steps,
         failures: f.failures,
         touched,
+        pairs_peak,
+        fallbacks: f.counters.pair_fallbacks,
     }
 }
 
@@ -177,6 +186,14 @@ fn main() {
         .and_then(|s| s.parse::<f64>().ok())
         .filter(|s| s.is_finite() && *s > 0.0)
         .unwrap_or(1.0);
+    let pairs: Vec<bool> = env_list("HAIRHANDLE_HEAD_PAIRS", "on")
+        .iter()
+        .filter_map(|s| match s.as_str() {
+            "on" => Some(true),
+            "off" => Some(false),
+            _ => None,
+        })
+        .collect();
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!(
         "\n== head: {seconds} s comb stroke over the crown, 2 ms frames, {} threads, load average {} ==",
@@ -184,16 +201,17 @@ fn main() {
         load.split_whitespace().take(3).collect::<Vec<_>>().join(" ")
     );
     println!(
-        "| guides | law | strands simulated | set-up (s) | real-time factor | awake mean / peak | IDA steps | frames in contact | failures |"
+        "| guides | law | strand contact | strands simulated | set-up (s) | real-time factor | awake mean / peak | IDA steps | frames in contact | chord pairs (peak) | frames without neighbours | failures |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     for &n in &guides {
         for &law in &laws {
-            for everything in [false, true] {
-                let o = run(n, law, everything, seconds);
+            for (&p, everything) in pairs.iter().flat_map(|p| [(p, false), (p, true)]) {
+                let o = run(n, law, everything, p, seconds);
                 println!(
-                    "| {n} | {} | {} | {:.1} | {:.3} | {:.1} / {} | {} | {} | {} |",
+                    "| {n} | {} | {} | {} | {:.1} | {:.3} | {:.1} / {} | {} | {} | {} | {} | {} |",
                     law.name(),
+                    if p { "on" } else { "off" },
                     if everything {
                         "all"
                     } else {
@@ -205,6 +223,8 @@ fn main() {
                     o.awake_peak,
                     o.steps,
                     o.touched,
+                    o.pairs_peak,
+                    o.fallbacks,
                     o.failures
                 );
             }

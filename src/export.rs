@@ -73,6 +73,21 @@ pub fn usda_text(curves: &Curves, width: f64) -> String {
     s
 }
 
+/// Writes `curves` as `dir/stem.obj` and `dir/stem.usda` (USD widths `width`, m); returns
+/// both paths.
+pub fn write_curves(
+    dir: &Path,
+    stem: &str,
+    curves: &Curves,
+    width: f64,
+) -> Result<[PathBuf; 2], ExportError> {
+    let obj = dir.join(format!("{stem}.obj"));
+    let usda = dir.join(format!("{stem}.usda"));
+    write_atomically(&obj, &obj_text(curves))?;
+    write_atomically(&usda, &usda_text(curves, width))?;
+    Ok([obj, usda])
+}
+
 /// Writes `text` to `path` through a temporary sibling and a rename.
 pub fn write_atomically(path: &Path, text: &str) -> Result<(), ExportError> {
     let err = |source| ExportError {

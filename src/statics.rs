@@ -7,6 +7,7 @@
 //! parameter at evaluation time.
 
 use crate::dynamics::{ContactUnsupported, Handwritten, Load, StrandDynamics};
+use crate::loads::ScalpContact;
 use crate::model::StrandModel;
 use nalgebra::{DMatrix, DVector};
 
@@ -179,6 +180,166 @@ fn rest_residual<L: Load>(
     load.add_residual(t, y, dynamics, res);
     let dofs = y.len() / 2;
     Ok(res[dofs..].iter().fold(0.0f64, |m, x| m.max(x.abs())))
+}
+
+/// Iterations of [`rest_on_scalp`].
+const REST_ITERATIONS: usize = 1000;
+/// Smallest non-zero shift of [`rest_on_scalp`], relative to the stiffness: below it, plain
+/// Newton.
+const MIN_SHIFT: f64 = 1e-8;
+/// The shift of [`rest_on_scalp`] after a rejection from plain Newton, relative to the stiffness.
+const FIRST_SHIFT: f64 = 1e-3;
+
+/// How [`rest_on_scalp`] got there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RestReport {
+    /// Newton iterations (accepted steps).
+    pub iterations: usize,
+    /// Rejected trial steps (the energy rose).
+    pub rejected: usize,
+    /// Residual max-norm at the end (N m).
+    pub residual: f64,
+    /// Whether the descent stalled at rounding (no trial step lowered `E` or `|R|`) below
+    /// [`STALL_FACTOR`] times the tolerance, and the result was taken there.
+    pub stalled: bool,
+}
+
+/// How far above the tolerance [`rest_on_scalp`] takes a point where its descent stalls: the
+/// residual's rounding floor grows with the contact forces (the penalty's stiffness times the
+/// rounding of the distance, times the lever), and on the `head_lod` bench head it lies up to
+/// 4.7e-15 N m = 900 `1e-9 EI` for 3 of 100 guides. At `1e4 x 1e-9 EI` the shape is off the
+/// equilibrium by that over the tangent stiffness (about `EI / l`): under 1e-8 m at the tip.
+pub const STALL_FACTOR: f64 = 1e4;
+
+/// The strand at rest on the scalp: a local minimum of its potential energy `E(q)` = elastic +
+/// gravitational ([`crate::dynamics::energy`]) + the scalp penalty's ([`ScalpContact::potential`]),
+/// from `q0`, to a residual max-norm below `tol` (N m) in the dynamic rows of the residual at
+/// rest (what [`equilibrium_under_load`] solves). At `v = 0` friction and damping vanish, so the
+/// residual is `grad E`: a point where it vanishes is an equilibrium of the dynamics, and a
+/// minimum a stable one.
+///
+/// Method: a Levenberg-Marquardt (shifted Newton) descent. Each step solves `(H_s + mu D) dq =
+/// -R` with `H_s` the symmetric part of the residual's `dF/dq` block plus the scalp's
+/// ([`Load::add_jacobian`]; it leaves out the change of `J` with `q`, so it is the Hessian to
+/// 5e-4), `D = diag(K)` the elastic stiffness, and accepts it when `E` falls. The shift `mu`
+/// follows Nielsen's rule: after an accepted step it is scaled by `max(1/3, 1 - (2 rho - 1)^3)`
+/// with `rho` the actual over the quadratic model's decrease (to zero below 1e-8: plain Newton
+/// near the minimum); a rise of `E`, or `H_s + mu D` not positive definite, multiplies it by 2,
+/// 4, 8, ... (from 1e-3).
+///
+/// Why not plain Newton with a line search on `|R|` ([`equilibrium_under_load`], gravity in 4
+/// steps, as `settle_on_scalp` did): on the 50 guides of the `head_lod` bench head it failed for
+/// 15, 14 of them stuck at a residual near 1e-10 N m (1e8 times the tolerance) after its 100
+/// iterations: a guide released from its rest shape above the head meets an energy whose Hessian
+/// is indefinite (a strand held up at its root, gravity pulling it over, contacts switching on
+/// across the onset), so the Newton step is no descent direction and the line search only
+/// shortens it. The shift makes every step a descent direction of `E`, shortened towards a
+/// stiffness-weighted gradient step, and `E` (not `|R|`) is the merit: it falls towards a stable
+/// equilibrium only. Near the minimum `E`'s decrease falls below its rounding, so a step is
+/// also accepted when `E` stays within `1e-12 |E|` and `|R|` falls; where no step lowers either,
+/// the descent has reached the residual's rounding floor, and a point below [`STALL_FACTOR`]
+/// times `tol` is returned as converged ([`RestReport::stalled`]).
+pub fn rest_on_scalp(
+    dynamics: &mut dyn StrandDynamics,
+    scalp: &mut ScalpContact,
+    q0: &[f64],
+    tol: f64,
+) -> Result<(Vec<f64>, RestReport), StaticsError> {
+    let dofs = q0.len();
+    let stiffness = dynamics.model().stiffness();
+    let zero = vec![0.0; 2 * dofs];
+    let mut y: Vec<f64> = q0
+        .iter()
+        .copied()
+        .chain(zero[..dofs].iter().copied())
+        .collect();
+    let mut res = vec![0.0; 2 * dofs];
+    let mut jac = DMatrix::zeros(2 * dofs, 2 * dofs);
+    let energy = |q: &[f64], d: &mut dyn StrandDynamics, scalp: &mut ScalpContact| {
+        let e = crate::dynamics::energy(d.model(), q, &zero[..dofs]);
+        let contact = scalp.potential(q, d);
+        (
+            e.elastic + e.gravity + contact,
+            e.elastic.abs() + e.gravity.abs() + contact,
+        )
+    };
+    let mut norm = rest_residual(dynamics, scalp, 0.0, &y, &zero, &mut res)?;
+    let (mut e, _) = energy(&y[..dofs], dynamics, scalp);
+    let (mut shift, mut growth) = (0.0, 2.0);
+    let mut report = RestReport {
+        iterations: 0,
+        rejected: 0,
+        residual: norm,
+        stalled: false,
+    };
+    while report.iterations < REST_ITERATIONS && norm.is_finite() {
+        if norm < tol {
+            report.residual = norm;
+            return Ok((y[..dofs].to_vec(), report));
+        }
+        dynamics.jacobian(0.0, &y, &zero, &mut jac);
+        scalp.add_jacobian(&y, dynamics, &mut jac);
+        let k = jac.view((dofs, 0), (dofs, dofs));
+        let h = (k + k.transpose()) * 0.5;
+        let rhs = -DVector::from_column_slice(&res[dofs..]);
+        let start = y[..dofs].to_vec();
+        let mut trial_res = vec![0.0; 2 * dofs];
+        let mut accepted = false;
+        for _ in 0..60 {
+            let mut a = h.clone();
+            for (i, k) in stiffness.iter().enumerate() {
+                a[(i, i)] += shift * k;
+            }
+            let Some(chol) = a.cholesky() else {
+                (shift, growth) = ((shift * growth).max(FIRST_SHIFT), growth * 2.0);
+                continue;
+            };
+            let dq = chol.solve(&rhs);
+            // The quadratic model's decrease: -(R . dq + dq^T H dq / 2).
+            let predicted = rhs.dot(&dq) - 0.5 * dq.dot(&(&h * &dq));
+            for (yi, (q, d)) in y.iter_mut().zip(start.iter().zip(dq.iter())) {
+                *yi = q + d;
+            }
+            let trial = rest_residual(dynamics, scalp, 0.0, &y, &zero, &mut trial_res)?;
+            let (e_trial, scale) = energy(&y[..dofs], dynamics, scalp);
+            let flat = e_trial - e <= 1e-12 * scale && trial < norm;
+            if trial.is_finite() && (e_trial < e || flat) {
+                // Nielsen's update of the shift from the gain ratio actual / predicted.
+                // Differences within E's rounding say nothing: taken as the model's (gain 1).
+                let noise = 1e-12 * scale;
+                let gain = if predicted > noise && e - e_trial > noise {
+                    (e - e_trial) / predicted
+                } else {
+                    1.0
+                };
+                shift *= (1.0 - (2.0 * gain - 1.0).powi(3)).max(1.0 / 3.0);
+                if shift < MIN_SHIFT {
+                    shift = 0.0;
+                }
+                growth = 2.0;
+                (e, norm, accepted) = (e_trial, trial, true);
+                std::mem::swap(&mut res, &mut trial_res);
+                break;
+            }
+            report.rejected += 1;
+            (shift, growth) = ((shift * growth).max(FIRST_SHIFT), growth * 2.0);
+        }
+        if !accepted {
+            y[..dofs].copy_from_slice(&start);
+            report.stalled = norm < STALL_FACTOR * tol;
+            break;
+        }
+        report.iterations += 1;
+    }
+    report.residual = norm;
+    if norm < tol || report.stalled {
+        return Ok((y[..dofs].to_vec(), report));
+    }
+    Err(StaticsError::NoConvergence {
+        load: 1.0,
+        residual: norm,
+        iterations: report.iterations,
+    })
 }
 
 /// A rest shape that makes a strand's current shape its static equilibrium ("fix hairstyle").

@@ -4,7 +4,19 @@
 //! README's test command installs it (`.ci/setup`), so a missing one is a broken set-up, not
 //! a reason to pass. `HAIRHANDLE_SCREENSHOT=FILE` keeps a copy of the screenshot (the README's
 //! `docs/demo-3d.png` comes from there).
+//!
+//! On a head: on the small head fixture the demo runs, quits by `--frames`, and leaves the
+//! autosave (a hairstyle file of that head, read back and checked against it by
+//! `Hairstyle::load`) and the exports: `guides.obj` parsed back (vertex count, polyline count,
+//! and every vertex on the centreline of the autosaved state, computed independently by
+//! `loads::Centreline`) and `render.obj` (one polyline per render strand). Bad input (a scene
+//! without a head, a bad field, the autosave on the user's file) stops it with an error naming
+//! the file and field.
 
+use hairhandle::hairstyle::Hairstyle;
+use hairhandle::loads::Centreline;
+use hairhandle::scene::Scene;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// H1's strand colour in the window (the first hair type of the default list), which the
@@ -120,4 +132,142 @@ fn a_device_that_cannot_be_opened_is_named() {
         ),
         "{stderr}"
     );
+}
+
+fn fixture() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/heads/small.toml")
+}
+
+/// An OBJ file's vertices and its polylines (0-based vertex indices).
+fn parse_obj(text: &str) -> (Vec<[f64; 3]>, Vec<Vec<usize>>) {
+    let (mut v, mut l) = (Vec::new(), Vec::new());
+    for line in text.lines() {
+        let mut f = line.split_whitespace();
+        match f.next() {
+            Some("v") => {
+                let x: Vec<f64> = f.map(|x| x.parse().expect("a number")).collect();
+                assert_eq!(x.len(), 3, "{line}");
+                v.push([x[0], x[1], x[2]]);
+            }
+            Some("l") => l.push(
+                f.map(|i| i.parse::<usize>().expect("an index") - 1)
+                    .collect(),
+            ),
+            _ => {}
+        }
+    }
+    (v, l)
+}
+
+#[test]
+fn the_demo_autosaves_and_exports_a_head_at_exit() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let scene = fixture();
+    let o = xvfb_demo(
+        &[
+            scene.to_str().unwrap(),
+            "--device",
+            "virtual",
+            "--frames",
+            "20",
+            "--render",
+            "100",
+            "--out",
+            out.to_str().unwrap(),
+            "--export-at-exit",
+        ],
+        &[],
+    );
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(o.status.success(), "demo failed:\n{stdout}\n{stderr}");
+    println!("{stdout}");
+    let autosave = out.join("autosave.json");
+    assert!(
+        stdout.contains(&format!("hairstyle autosaved: {}", autosave.display())),
+        "{stdout}"
+    );
+
+    // The autosave belongs to the fixture's head (fingerprint, counts, finiteness checked).
+    let head = Scene::load(&scene).unwrap().head.expect("a head");
+    let mut models = head.head.guides().unwrap();
+    let style = Hairstyle::load(&autosave, &models).expect("the autosave reads back");
+    style.apply(&mut models);
+
+    // guides.obj: one polyline per guide, 4 samples per segment plus the tip (the window's
+    // frames, SimConfig::points_per_segment), each vertex on the autosaved centreline.
+    let text = std::fs::read_to_string(out.join("guides.obj")).unwrap();
+    let (v, lines) = parse_obj(&text);
+    let per = 4;
+    let samples: usize = models.iter().map(|m| per * m.segments() + 1).sum();
+    assert_eq!(lines.len(), models.len());
+    assert_eq!(v.len(), samples);
+    let mut worst = 0.0f64;
+    for ((line, m), s) in lines.iter().zip(&models).zip(&style.strands) {
+        assert_eq!(line.len(), per * m.segments() + 1);
+        let c = Centreline::new(m, &s.q);
+        let starts = m.segment_starts();
+        let at: Vec<f64> = (0..m.segments())
+            .flat_map(|seg| (0..per).map(move |k| (seg, k)))
+            .map(|(seg, k)| starts[seg] + m.lengths[seg] * k as f64 / per as f64)
+            .chain([m.length()])
+            .collect();
+        for (&i, &s) in line.iter().zip(&at) {
+            let p = c.at(s).0;
+            let d = ((v[i][0] - p.x).powi(2) + (v[i][1] - p.y).powi(2) + (v[i][2] - p.z).powi(2))
+                .sqrt();
+            worst = worst.max(d);
+        }
+    }
+    println!("guides.obj: largest distance from the autosaved centrelines {worst:.2e} m");
+    // Measured 5.0e-11 m: OBJ's 9 significant digits round 0.2 m by up to 5e-10 m, and the
+    // two samplings (composed segment maps, per-segment placements) differ by rounding. Bound
+    // 2e-9 m (40x), far below a hair's width.
+    assert!(worst < 2e-9, "{worst:e} m");
+    assert!(out.join("guides.usda").exists());
+
+    let render = std::fs::read_to_string(out.join("render.obj")).unwrap();
+    let (rv, rl) = parse_obj(&render);
+    assert_eq!(rl.len(), 100, "one polyline per render strand");
+    assert!(rl.iter().all(|l| l.iter().all(|&i| i < rv.len())));
+}
+
+#[test]
+fn bad_input_is_refused_naming_the_file_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let stderr = |o: &Output| String::from_utf8_lossy(&o.stderr).into_owned();
+    // A scene without [head].
+    let wisp = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/wisp.toml");
+    let o = xvfb_demo(&[wisp.to_str().unwrap(), "--frames", "1"], &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!("{}: no [head] section", wisp.display())),
+        "{}",
+        stderr(&o)
+    );
+    // A head with zero guides: the scene loader's error, with file, line and field.
+    let bad = dir.path().join("bad.toml");
+    let text = std::fs::read_to_string(fixture())
+        .unwrap()
+        .replace("guides = 10", "guides = 0");
+    std::fs::write(&bad, text).unwrap();
+    let o = xvfb_demo(&[bad.to_str().unwrap(), "--frames", "1"], &[]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains(&bad.display().to_string()) && e.contains("line 8") && e.contains("guides"),
+        "{e}"
+    );
+    // The autosave may not be the user's hairstyle file.
+    let f = dir.path().join("mine.json");
+    let f = f.to_str().unwrap();
+    let o = xvfb_demo(
+        &[fixture().to_str().unwrap(), "--style", f, "--autosave", f],
+        &[],
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("would overwrite it"), "{}", stderr(&o));
 }

@@ -219,10 +219,11 @@ fn the_loop_takes_a_head_from_a_scene() {
         );
     }
     println!("{settled} of {} guides start at rest", scene.strands.len());
+    assert_eq!(settled, scene.strands.len(), "every guide starts at rest");
 }
 
-/// A guide that starts at rest on the scalp is at an equilibrium of the dynamics with the scalp
-/// contact: simulated (every strand awake), it does not move.
+/// Every guide starts at rest on the scalp, at an equilibrium of the dynamics with the scalp
+/// contact: simulated (every strand awake), none moves.
 #[test]
 fn guides_settled_on_the_scalp_stay_put() {
     let path = concat!(
@@ -248,7 +249,11 @@ fn guides_settled_on_the_scalp_stay_put() {
             settle_on_scalp(sim.strand_model(i).unwrap(), head.head.scalp, params, kind).is_some()
         })
         .collect();
-    assert!(settled.iter().any(|&s| s), "some guide settles");
+    // Every guide settles (before the energy descent of `rest_on_scalp`, 7 of these 10 did).
+    assert!(
+        settled.iter().all(|&s| s),
+        "every guide settles: {settled:?}"
+    );
     let start: Vec<Vec<Point3<f64>>> = sim
         .frame()
         .strands
@@ -272,7 +277,8 @@ fn guides_settled_on_the_scalp_stay_put() {
         .flat_map(|((now, then), _)| now.points.iter().zip(then).map(|(a, b)| (a - b).norm()))
         .fold(0.0, f64::max);
     println!("settled guides moved at most {moved:.3e} m in 50 ms");
-    // An equilibrium to a residual of 1e-10 EI moves a 15 cm guide by about that over its
-    // stiffness: far below a micrometre. Bound: 1 um (a seventieth of a fibre's diameter).
-    assert!(moved < 1e-6, "{moved} m");
+    // An equilibrium to a residual of 1e-9 EI moves a 15 cm guide by about that over its
+    // stiffness (far below a micrometre): measured 5.4e-14 m over all 10 guides (IDA's own error at
+    // rtol 1e-4 on a state at rest). Bound 100 times that: 5 pm.
+    assert!(moved < 5e-12, "{moved} m");
 }

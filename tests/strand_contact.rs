@@ -179,14 +179,28 @@ fn a_strand_falling_across_another_stops_on_it_with_the_tubes_apart() {
         let (_, overrun) = frame(&mut strands, f as f64 * dt, (f + 1) as f64 * dt, 1e-4);
         worst_overrun = worst_overrun.max(overrun);
     }
-    let on_rail = contacts(&mut strands[0]);
-    let on_upper = contacts(&mut strands[1]);
-    assert_eq!(
-        (on_rail.len(), on_upper.len()),
-        (1, 1),
-        "{on_rail:?} {on_upper:?}"
+    // One crossing: on each strand one contact, or the shares of the two chords that meet
+    // at the crossing (it lies on a vertex of both strands' chords here), all at one place.
+    let one = |list: Vec<ContactPoint>| {
+        assert!(!list.is_empty() && list.len() <= 2, "{list:?}");
+        assert!(
+            (list[0].s - list[list.len() - 1].s).abs() < 4.0 * r,
+            "{list:?}"
+        );
+        let mut c = list[0];
+        c.normal_force = list.iter().map(|c| c.normal_force).sum();
+        c.friction = list.iter().map(|c| c.friction).sum();
+        c.normal = list
+            .iter()
+            .map(|c| c.normal * c.normal_force)
+            .sum::<Vector3<f64>>()
+            / c.normal_force;
+        c
+    };
+    let (c, c_rail) = (
+        one(contacts(&mut strands[1])),
+        one(contacts(&mut strands[0])),
     );
-    let (c, c_rail) = (on_upper[0], on_rail[0]);
     // Beam theory: B's free deflection at the crossing a = L/2 under its weight w, less what
     // the reaction R lifts it, equals the gap plus the rail's deflection under R plus the
     // penalty's penetration R / k + onset / 2:

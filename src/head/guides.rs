@@ -1,7 +1,8 @@
 //! Guide strands grown from a region of the scalp: where their roots sit, which way they
 //! leave the scalp, how long they are and which rest shape (style) they have.
 
-use super::scalp::Ellipsoid;
+use super::mesh::ScalpMesh;
+use super::scalp::{Ellipsoid, Scalp};
 use crate::model::{HairType, ModelError, StrandModel};
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::PI;
@@ -43,6 +44,40 @@ impl Region {
             self.crown_angle
         };
         theta <= limit
+    }
+
+    /// Whether point `p` lies in the region on a scalp framed by `frame`: the direction of
+    /// `(p - centre) / radii` (the ellipsoid's own angles of [`Ellipsoid::point`]) lies in it.
+    /// On a mesh, `frame` is [`ScalpMesh::frame`]: the region is the one of the ellipsoid
+    /// inscribed in the mesh's bounding box, carried radially from its centre onto the mesh.
+    pub fn contains_point(&self, frame: &Ellipsoid, p: &Vector3<f64>) -> bool {
+        let u = (p - frame.centre).component_div(&frame.radii);
+        let len = u.norm();
+        len > 0.0 && self.contains((u.z / len).clamp(-1.0, 1.0).acos(), u.y.atan2(u.x))
+    }
+
+    /// The triangles of `mesh` in the region (those whose centroid is,
+    /// [`contains_point`](Self::contains_point) in `frame`), in index order: the region on a
+    /// mesh, its border jagged at the triangles' size.
+    pub fn triangles_on(&self, mesh: &ScalpMesh, frame: &Ellipsoid) -> Vec<usize> {
+        (0..mesh.triangles().len())
+            .filter(|&t| {
+                let c = mesh.triangles()[t]
+                    .iter()
+                    .map(|&i| mesh.vertices()[i])
+                    .sum::<Vector3<f64>>()
+                    / 3.0;
+                self.contains_point(frame, &c)
+            })
+            .collect()
+    }
+
+    /// The region's area (m^2) on `mesh`: the areas of [`triangles_on`](Self::triangles_on).
+    pub fn area_on(&self, mesh: &ScalpMesh, frame: &Ellipsoid) -> f64 {
+        self.triangles_on(mesh, frame)
+            .iter()
+            .map(|&t| mesh.area(t))
+            .sum()
     }
 
     /// The region's area (m^2) on `scalp`: the midpoint rule over the face's azimuths and the
@@ -218,14 +253,8 @@ pub(super) fn root_directions(region: &Region, count: usize) -> Result<Vec<(f64,
         .collect())
 }
 
-/// Grows `spec.count` guide strands over `region` of `scalp`. Each root lies on the surface;
-/// its strand leaves along the normal tilted by `spec.tilt` down the head (towards -z; at the
-/// crown, towards the back, -x), with its major bending axis horizontal.
-pub fn grow(
-    scalp: &Ellipsoid,
-    region: &Region,
-    spec: &GuideSpec,
-) -> Result<Vec<StrandModel>, HeadError> {
+/// Checks `spec`'s count, lengths, segments and tilt.
+fn check_spec(spec: &GuideSpec) -> Result<(), HeadError> {
     check(
         "count",
         spec.count as f64,
@@ -246,7 +275,18 @@ pub fn grow(
         spec.tilt,
         (0.0..PI / 2.0).contains(&spec.tilt),
         "must be in [0, 90) degrees",
-    )?;
+    )
+}
+
+/// Grows `spec.count` guide strands over `region` of `scalp`. Each root lies on the surface;
+/// its strand leaves along the normal tilted by `spec.tilt` down the head (towards -z; at the
+/// crown, towards the back, -x), with its major bending axis horizontal.
+pub fn grow(
+    scalp: &Ellipsoid,
+    region: &Region,
+    spec: &GuideSpec,
+) -> Result<Vec<StrandModel>, HeadError> {
+    check_spec(spec)?;
     for (field, r) in [
         ("radii.x", scalp.radii.x),
         ("radii.y", scalp.radii.y),
@@ -259,23 +299,88 @@ pub fn grow(
         .enumerate()
         .map(|(i, &(theta, phi))| {
             let root = scalp.point(theta, phi);
-            let normal = scalp.normal(&root);
-            let length = lo + (hi - lo) * golden(i + 1);
-            let mut m = StrandModel::uniform(spec.hair, length, spec.segments);
-            m.root = root;
-            m.root_frame = root_frame(&normal, spec.tilt);
-            let per = m.dofs() / m.segments();
-            let starts = m.segment_starts();
-            for (q, seg) in m.rest.chunks_mut(per).enumerate() {
-                let (k0, k1) = spec.style.curvature(0.5 * (starts[q] + starts[q + 1]));
-                seg[0] = k0;
-                seg[1] = k1;
-            }
-            m.validate()
-                .map_err(|source| HeadError::Model { index: i, source })?;
-            Ok(m)
+            guide(spec, i, root, &scalp.normal(&root))
         })
         .collect()
+}
+
+/// Roots of `count` guides on the triangles of `region` on `mesh` ([`Region::triangles_on`]
+/// in `frame`), area-weighted and deterministic: guide `i` takes the point at cumulated area
+/// `(i + 1/2) A / count` (`A` the region's area), so each triangle holds its share of the
+/// roots to within one; inside its triangle, the fraction `w` of the triangle's area passed
+/// and the golden-ratio sequence `g` place it at barycentric `(1 - sqrt w, sqrt w (1 - g),
+/// sqrt w g)`, uniform in area. Returns each root with its triangle.
+pub fn mesh_roots(
+    mesh: &ScalpMesh,
+    frame: &Ellipsoid,
+    region: &Region,
+    count: usize,
+) -> Result<Vec<(Vector3<f64>, usize)>, HeadError> {
+    let tris = region.triangles_on(mesh, frame);
+    let cumulated: Vec<f64> = tris
+        .iter()
+        .scan(0.0, |sum, &t| {
+            *sum += mesh.area(t);
+            Some(*sum)
+        })
+        .collect();
+    let total = cumulated.last().copied().unwrap_or(0.0);
+    if total <= 0.0 {
+        return Err(HeadError::EmptyRegion);
+    }
+    Ok((0..count)
+        .map(|i| {
+            let at = (i as f64 + 0.5) / count as f64 * total;
+            let k = cumulated.partition_point(|&c| c <= at).min(tris.len() - 1);
+            let t = tris[k];
+            let before = if k == 0 { 0.0 } else { cumulated[k - 1] };
+            let w = ((at - before) / mesh.area(t)).clamp(0.0, 1.0).sqrt();
+            let g = golden(i + 1);
+            let [a, b, c] = mesh.triangles()[t].map(|j| mesh.vertices()[j]);
+            (a * (1.0 - w) + b * (w * (1.0 - g)) + c * (w * g), t)
+        })
+        .collect())
+}
+
+/// Grows `spec.count` guide strands over `region` of `mesh` ([`mesh_roots`], the region read
+/// in `frame`, [`ScalpMesh::frame`] for a scene's mesh): each root on a triangle, leaving along
+/// that triangle's normal tilted as in [`grow`].
+pub fn grow_on_mesh(
+    mesh: &ScalpMesh,
+    frame: &Ellipsoid,
+    region: &Region,
+    spec: &GuideSpec,
+) -> Result<Vec<StrandModel>, HeadError> {
+    check_spec(spec)?;
+    mesh_roots(mesh, frame, region, spec.count)?
+        .into_iter()
+        .enumerate()
+        .map(|(i, (root, t))| guide(spec, i, root, &mesh.normal(t)))
+        .collect()
+}
+
+/// Guide `i` of `spec`, rooted at `root` on a surface of outward `normal`.
+fn guide(
+    spec: &GuideSpec,
+    i: usize,
+    root: Vector3<f64>,
+    normal: &Vector3<f64>,
+) -> Result<StrandModel, HeadError> {
+    let (lo, hi) = spec.length;
+    let length = lo + (hi - lo) * golden(i + 1);
+    let mut m = StrandModel::uniform(spec.hair, length, spec.segments);
+    m.root = root;
+    m.root_frame = root_frame(normal, spec.tilt);
+    let per = m.dofs() / m.segments();
+    let starts = m.segment_starts();
+    for (q, seg) in m.rest.chunks_mut(per).enumerate() {
+        let (k0, k1) = spec.style.curvature(0.5 * (starts[q] + starts[q + 1]));
+        seg[0] = k0;
+        seg[1] = k1;
+    }
+    m.validate()
+        .map_err(|source| HeadError::Model { index: i, source })?;
+    Ok(m)
 }
 
 /// The root frame for outward `normal`: `n0` tilted by `tilt` from the normal down the head,
@@ -303,7 +408,8 @@ fn root_frame(normal: &Vector3<f64>, tilt: f64) -> Matrix3<f64> {
 /// A head of hair: the scalp, where guides grow on it, how, and their model.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Head {
-    /// The scalp.
+    /// The scalp ellipsoid; on a mesh scalp ([`Head::guides_on`]), the mesh's frame
+    /// ([`ScalpMesh::frame`]), in which the region is read.
     pub scalp: Ellipsoid,
     /// Where the guides grow.
     pub region: Region,
@@ -317,8 +423,18 @@ pub struct Head {
 impl Head {
     /// The guides of [`grow`] with the head's model, under standard gravity.
     pub fn guides(&self) -> Result<Vec<StrandModel>, HeadError> {
+        self.guides_on(&Scalp::Ellipsoid(self.scalp))
+    }
+
+    /// The guides grown on `scalp` ([`grow`] on an ellipsoid, [`grow_on_mesh`] on a mesh, the
+    /// region read in [`Head::scalp`]) with the head's model, under standard gravity.
+    pub fn guides_on(&self, scalp: &Scalp) -> Result<Vec<StrandModel>, HeadError> {
         let ellipticity = self.spec.hair.row().ellipticity;
-        Ok(grow(&self.scalp, &self.region, &self.spec)?
+        let grown = match scalp {
+            Scalp::Ellipsoid(e) => grow(e, &self.region, &self.spec)?,
+            Scalp::Mesh(m) => grow_on_mesh(m, &self.scalp, &self.region, &self.spec)?,
+        };
+        Ok(grown
             .into_iter()
             .map(|m| {
                 let bending = self.model.bending(m.ei, ellipticity);

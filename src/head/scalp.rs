@@ -1,7 +1,10 @@
 //! The scalp as an ellipsoid (m, world frame): inside test, a signed level, outward normals,
-//! points by polar and azimuthal angle, and a distance estimate with its derivatives for contact.
+//! points by polar and azimuthal angle, and a distance estimate with its derivatives for contact;
+//! and [`Scalp`], the ellipsoid or a triangle mesh ([`ScalpMesh`]) behind one probe.
 
+use super::mesh::ScalpMesh;
 use nalgebra::{Matrix3, Vector3};
+use std::sync::Arc;
 
 /// An axis-aligned ellipsoid `sum ((x - c)_i / a_i)^2 = 1`: the default head.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -117,5 +120,70 @@ impl Ellipsoid {
             gradient,
             normal_derivative,
         })
+    }
+}
+
+/// The scalp surface: the ellipsoid, or a closed triangle mesh read from a file
+/// ([`ScalpMesh`], shared: a head's strands all touch one mesh).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Scalp {
+    /// An axis-aligned ellipsoid (the default head).
+    Ellipsoid(Ellipsoid),
+    /// A triangle mesh.
+    Mesh(Arc<ScalpMesh>),
+}
+
+impl From<Ellipsoid> for Scalp {
+    fn from(e: Ellipsoid) -> Self {
+        Scalp::Ellipsoid(e)
+    }
+}
+
+impl From<Arc<ScalpMesh>> for Scalp {
+    fn from(m: Arc<ScalpMesh>) -> Self {
+        Scalp::Mesh(m)
+    }
+}
+
+impl PartialEq<Ellipsoid> for Scalp {
+    fn eq(&self, other: &Ellipsoid) -> bool {
+        matches!(self, Scalp::Ellipsoid(e) if e == other)
+    }
+}
+
+impl Scalp {
+    /// The signed distance at `p` with its derivatives ([`Ellipsoid::probe`]: a first-order
+    /// estimate, `None` at the centre; [`ScalpMesh::probe`]: the exact Euclidean distance to the
+    /// triangles, `None` only for a non-finite point).
+    pub fn probe(&self, p: &Vector3<f64>) -> Option<SurfaceProbe> {
+        match self {
+            Scalp::Ellipsoid(e) => e.probe(p),
+            Scalp::Mesh(m) => m.probe(p),
+        }
+    }
+
+    /// The largest normal curvature (1/m) the contact's sample spacing allows for
+    /// ([`Ellipsoid::max_curvature`], [`ScalpMesh::max_curvature`]).
+    pub fn max_curvature(&self) -> f64 {
+        match self {
+            Scalp::Ellipsoid(e) => e.max_curvature(),
+            Scalp::Mesh(m) => m.max_curvature(),
+        }
+    }
+
+    /// The ellipsoid, when the scalp is one.
+    pub fn ellipsoid(&self) -> Option<&Ellipsoid> {
+        match self {
+            Scalp::Ellipsoid(e) => Some(e),
+            Scalp::Mesh(_) => None,
+        }
+    }
+
+    /// The mesh, when the scalp is one.
+    pub fn mesh(&self) -> Option<&Arc<ScalpMesh>> {
+        match self {
+            Scalp::Ellipsoid(_) => None,
+            Scalp::Mesh(m) => Some(m),
+        }
     }
 }

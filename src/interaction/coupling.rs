@@ -156,6 +156,9 @@ struct ToolCoupling {
     tool: Option<ToolSegment>,
     /// The brush's teeth over the frame, under the contact law.
     teeth: Option<TeethContact>,
+    /// The other strands' chords over the frame, as held teeth (contact between strands,
+    /// [`crate::loads::neighbours`]); never part of the reaction on the tool.
+    neighbours: Option<TeethContact>,
     /// Contact arclength and damping matrix of the last evaluation (for the Jacobian block).
     last: Option<(f64, Matrix3<f64>)>,
     /// `J(s)` at the contact (3 x 2N scratch).
@@ -173,6 +176,11 @@ impl Load for ToolCoupling {
         y: &[f64],
         dynamics: &mut dyn StrandDynamics,
     ) -> Result<(), ContactUnsupported> {
+        // First: like the brush's teeth, it clears the solver's point force, which the paper's
+        // law below may set.
+        if let Some(n) = &mut self.neighbours {
+            n.apply(t, y, dynamics)?;
+        }
         if let Some(teeth) = &mut self.teeth {
             self.last = None;
             return teeth.apply(t, y, dynamics);
@@ -198,8 +206,11 @@ impl Load for ToolCoupling {
         dynamics: &mut dyn StrandDynamics,
         res: &mut [f64],
     ) {
-        if let Some(teeth) = &mut self.teeth {
-            teeth.add_residual(t, y, dynamics, res);
+        for c in [&mut self.teeth, &mut self.neighbours]
+            .into_iter()
+            .flatten()
+        {
+            c.add_residual(t, y, dynamics, res);
         }
     }
 
@@ -209,8 +220,11 @@ impl Load for ToolCoupling {
         dynamics: &mut dyn StrandDynamics,
         jac: &mut DMatrix<f64>,
     ) {
-        if let Some(teeth) = &mut self.teeth {
-            teeth.add_jacobian(y, dynamics, jac);
+        for c in [&mut self.teeth, &mut self.neighbours]
+            .into_iter()
+            .flatten()
+        {
+            c.add_jacobian(y, dynamics, jac);
         }
         if let Some((s, b)) = self.last {
             // The residual holds -J^T F with F = B (v_tool - J v): d/dv adds J^T B J. Its
@@ -428,6 +442,7 @@ impl CoupledStrand {
         let free = ToolCoupling {
             tool: None,
             teeth: None,
+            neighbours: None,
             last: None,
             point_jac: DMatrix::zeros(3, dynamics.model().dofs()),
             force: Vector3::zeros(),
@@ -509,6 +524,72 @@ impl CoupledStrand {
         }
         self.run.advance_to(t1)?;
         Ok(())
+    }
+
+    /// Sets the other strands' chords this strand meets over the frame ending at `t1` (s), as
+    /// held teeth of `params` (`None`: no neighbour). Held chords jump between frames, so a
+    /// frame with neighbours, or the first without them after one, restarts the integration
+    /// at the output from `y'` consistent with them and stops exactly at `t1`.
+    pub fn set_neighbours(
+        &mut self,
+        t1: f64,
+        neighbours: Option<(ContactParams, TeethMotion)>,
+    ) -> Result<(), IntegrateError> {
+        let slot = &mut self.run.load_mut().0.neighbours;
+        if slot.is_none() && neighbours.is_none() {
+            return Ok(());
+        }
+        self.run.rewind_to_output()?;
+        let slot = &mut self.run.load_mut().0.neighbours;
+        match neighbours {
+            Some((params, motion)) => match slot {
+                Some(c) if *c.params() == params => c.set_motion(motion),
+                slot => {
+                    let contact = TeethContact::new(params, motion)
+                        .map_err(|e| IntegrateError::InvalidInput(e.to_string()))?;
+                    *slot = Some(contact);
+                }
+            },
+            None => *slot = None,
+        }
+        self.run.restart_at_output()?;
+        self.run.set_stop_time(t1)
+    }
+
+    /// Advances over the frame ending at `t1` (s) by `advance` with `neighbours` set
+    /// ([`set_neighbours`](Self::set_neighbours)). A frame that fails with neighbours is
+    /// repeated from its start without them (a contact between strands IDA could not
+    /// integrate within the frame's step budget, `docs/contact.md`): the strand then meets its
+    /// neighbours again from the next frame, instead of failing and restarting at rest.
+    /// Returns whether it did.
+    pub fn advance_among(
+        &mut self,
+        t1: f64,
+        neighbours: Option<(ContactParams, TeethMotion)>,
+        mut advance: impl FnMut(&mut Self) -> Result<(), IntegrateError>,
+    ) -> Result<bool, IntegrateError> {
+        let had = neighbours.is_some();
+        match self
+            .set_neighbours(t1, neighbours)
+            .and_then(|()| advance(self))
+        {
+            Err(_) if had => {
+                self.set_neighbours(t1, None)?;
+                advance(self)?;
+                Ok(true)
+            }
+            done => done.map(|()| false),
+        }
+    }
+
+    /// The contacts of the other strands' chords on this strand in the current state (empty
+    /// without neighbours).
+    pub fn neighbour_contacts(&mut self) -> Vec<ContactPoint> {
+        let (t, y, dynamics, load) = self.run.at_output();
+        match &mut load.0.neighbours {
+            Some(n) => n.evaluate(t, &y, dynamics).to_vec(),
+            None => Vec::new(),
+        }
     }
 
     /// The contacts of the teeth on this strand in the current state (empty when free or

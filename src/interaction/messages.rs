@@ -4,7 +4,7 @@
 use super::coupling::{StrandShape, ToolReaction};
 use crate::model::HairType;
 use nalgebra::{Point3, Vector3};
-use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicU8, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI8, AtomicU32, AtomicU64, AtomicU8, Ordering};
 use std::sync::Arc;
 
 /// The tool in world coordinates.
@@ -46,6 +46,8 @@ pub struct ControlState {
     pub fix: u32,
     /// Detach requests.
     pub detach: u32,
+    /// The styling controls and the hairstyle file requests.
+    pub style: StyleControls,
 }
 
 impl ControlState {
@@ -56,8 +58,49 @@ impl ControlState {
             reset: 0,
             fix: 0,
             detach: 0,
+            style: StyleControls::default(),
         }
     }
+}
+
+/// Curliness steps the user can set: `-CURL_STEPS..=CURL_STEPS`.
+pub const CURL_STEPS: i8 = 4;
+/// Combing ease steps the user can set: `-EASE_STEPS..=EASE_STEPS`.
+pub const EASE_STEPS: i8 = 3;
+
+/// The high-level styling controls, as integer steps (so a command compares exactly), and the
+/// hairstyle file requests as generation counters.
+///
+/// - *Curliness* `curl` scales every guide's rest twist and bends (the style's helix
+///   curvature and torsion, or a wave's bend) by [`curl_factor`] = `2^(curl/2)`, 0.25 to 4:
+///   a helix of curvature `kappa` and torsion `tau` stays a helix, of radius
+///   `kappa / (kappa^2 + tau^2)` divided by the factor and pitch
+///   `2 pi tau / (kappa^2 + tau^2)` divided by it (tighter, smaller curls above 0).
+/// - *Combing ease* `ease` divides the brush's Coulomb friction coefficient on the hair and
+///   the wisp scale (real fibres per simulated strand) by [`ease_factor`]'s inverse
+///   `2^ease`: each step up halves both, so the brush slides more and drags fewer fibres.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct StyleControls {
+    /// Curliness step (`-CURL_STEPS..=CURL_STEPS`; 0: the style as grown, fixed or loaded).
+    pub curl: i8,
+    /// Combing ease step (`-EASE_STEPS..=EASE_STEPS`; 0: the hair type's friction and the
+    /// scene's wisp scale).
+    pub ease: i8,
+    /// Save requests (the hairstyle to [`StyleFiles::file`](super::StyleFiles)).
+    pub save: u32,
+    /// Load requests (the hairstyle from [`StyleFiles::file`](super::StyleFiles)).
+    pub load: u32,
+}
+
+/// The factor on the rest twist and bends at curliness step `curl`: `2^(curl/2)`.
+pub fn curl_factor(curl: i8) -> f64 {
+    2f64.powf(f64::from(curl) / 2.0)
+}
+
+/// The factor on the friction coefficient and the wisp scale at combing ease step `ease`:
+/// `2^-ease`.
+pub fn ease_factor(ease: i8) -> f64 {
+    2f64.powi(-i32::from(ease))
 }
 
 /// Controls shared between the user interface and the haptic thread (lock-free).
@@ -67,6 +110,10 @@ pub struct Controls {
     reset: AtomicU32,
     fix: AtomicU32,
     detach: AtomicU32,
+    curl: AtomicI8,
+    ease: AtomicI8,
+    save: AtomicU32,
+    load: AtomicU32,
     stop: AtomicBool,
 }
 
@@ -82,6 +129,10 @@ impl Controls {
             reset: AtomicU32::new(0),
             fix: AtomicU32::new(0),
             detach: AtomicU32::new(0),
+            curl: AtomicI8::new(0),
+            ease: AtomicI8::new(0),
+            save: AtomicU32::new(0),
+            load: AtomicU32::new(0),
             stop: AtomicBool::new(false),
         }
     }
@@ -106,6 +157,30 @@ impl Controls {
         self.detach.fetch_add(1, Ordering::Relaxed);
     }
 
+    /// Sets the curliness step, clamped to `-CURL_STEPS..=CURL_STEPS`; returns the step set.
+    pub fn set_curl(&self, curl: i8) -> i8 {
+        let c = curl.clamp(-CURL_STEPS, CURL_STEPS);
+        self.curl.store(c, Ordering::Relaxed);
+        c
+    }
+
+    /// Sets the combing ease step, clamped to `-EASE_STEPS..=EASE_STEPS`; returns the step set.
+    pub fn set_ease(&self, ease: i8) -> i8 {
+        let e = ease.clamp(-EASE_STEPS, EASE_STEPS);
+        self.ease.store(e, Ordering::Relaxed);
+        e
+    }
+
+    /// Asks to save the hairstyle.
+    pub fn request_save(&self) {
+        self.save.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Asks to load the hairstyle.
+    pub fn request_load(&self) {
+        self.load.fetch_add(1, Ordering::Relaxed);
+    }
+
     /// Asks every loop to stop.
     pub fn request_stop(&self) {
         self.stop.store(true, Ordering::Release);
@@ -123,6 +198,12 @@ impl Controls {
             reset: self.reset.load(Ordering::Relaxed),
             fix: self.fix.load(Ordering::Relaxed),
             detach: self.detach.load(Ordering::Relaxed),
+            style: StyleControls {
+                curl: self.curl.load(Ordering::Relaxed),
+                ease: self.ease.load(Ordering::Relaxed),
+                save: self.save.load(Ordering::Relaxed),
+                load: self.load.load(Ordering::Relaxed),
+            },
         }
     }
 }
@@ -215,6 +296,13 @@ pub struct SimCounters {
     /// Time (s) the loop dropped because it fell behind: commands more than a
     /// [`max_frame`](super::SimConfig::max_frame) ahead were integrated over `max_frame` only.
     pub slipped: f64,
+    /// Frames in which a strand with neighbours moved farther than the broad phase allowed
+    /// for ([`crate::loads::broad_phase::travel_overrun`]): a contact between strands could
+    /// have been missed in them.
+    pub pair_overruns: u64,
+    /// Strand frames repeated without their neighbours because IDA could not integrate them
+    /// with them ([`crate::interaction::CoupledStrand::advance_among`]).
+    pub pair_fallbacks: u64,
 }
 
 impl SimCounters {
@@ -298,6 +386,25 @@ pub struct StrandFrame {
     /// Strands integrated in the last frame (the level of detail lets the others sleep at
     /// rest).
     pub awake: usize,
+    /// Chord pairs of different strands within reach in the last frame (contact between
+    /// strands, [`SimConfig::strand_contact`](super::SimConfig::strand_contact)).
+    pub strand_pairs: usize,
+    /// The styling controls applied (their save and load generations included).
+    pub style: StyleControls,
+    /// What the last hairstyle operation (save, load, autosave, a control change) did, or
+    /// why it failed (naming the file and field); `None` before the first.
+    pub style_note: Option<StyleNote>,
+}
+
+/// The outcome of a hairstyle operation, for the user.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StyleNote {
+    /// Which request it answers (increases with every note).
+    pub seq: u64,
+    /// Whether it failed.
+    pub failed: bool,
+    /// What happened.
+    pub message: String,
 }
 
 impl StrandFrame {
@@ -329,5 +436,8 @@ impl StrandFrame {
         self.counters = other.counters;
         self.solver.clone_from(&other.solver);
         self.awake = other.awake;
+        self.strand_pairs = other.strand_pairs;
+        self.style = other.style;
+        self.style_note.clone_from(&other.style_note);
     }
 }

@@ -32,6 +32,7 @@ mod messages;
 #[allow(unsafe_code)]
 // libc (signals, thread priority) and an Xlib probe, each with a SAFETY comment
 pub mod os;
+mod pairs;
 mod pointer;
 mod runner;
 mod schedule;
@@ -49,9 +50,11 @@ pub use self::coupling::{
 pub use self::haptic::{coefficients, HapticConfig, HapticLoop, TickReport, ToolMapping};
 pub use self::lod::{Bounds, Changes, Lod, LodConfig, LodError, StrandView, Sweep};
 pub use self::messages::{
-    ContactCommand, ContactPoint, ControlState, Controls, FailureSignal, FixReport, SimCounters,
-    SimFault, StrandFrame, ToolState,
+    curl_factor, ease_factor, ContactCommand, ContactPoint, ControlState, Controls, FailureSignal,
+    FixReport, SimCounters, SimFault, StrandFrame, StyleControls, StyleNote, ToolState, CURL_STEPS,
+    EASE_STEPS,
 };
+pub use self::pairs::PAIR_SLACK;
 pub use self::pointer::{pointer_device, PointerDevice, PointerSample};
 pub use self::runner::{
     force_parts, BoxedDevice, DeviceSlot, HapticOutcome, HapticView, Interaction,
@@ -60,7 +63,8 @@ pub use self::runner::{
 };
 pub use self::schedule::{Schedule, ScheduleError, StepLog, TickLog};
 pub use self::simulation::{
-    settle_on_scalp, DynamicsFactory, SimConfig, SimError, SimLoop, StepReport, DEFAULT_MAX_FRAME,
+    settle_on_scalp, DynamicsFactory, SimConfig, SimError, SimLoop, StepReport, StyleFiles,
+    DEFAULT_MAX_FRAME,
 };
 pub use self::stats::{Jitter, PeriodStats};
 pub use self::strokes::{comb_session, Block, CombSession, Phase, StrokeSpeeds};

@@ -253,6 +253,11 @@ pub struct SimOutcome {
     pub failures: u64,
     /// The last failure.
     pub fault: Option<SimFault>,
+    /// The hairstyle autosaved when the loop ended ([`SimLoop::autosave`]): the file, or why
+    /// it was not written; `None` without [`SimConfig::style_files`].
+    pub autosave: Option<Result<std::path::PathBuf, String>>,
+    /// The last frame (the state autosaved).
+    pub frame: StrandFrame,
 }
 
 /// A finished session.
@@ -419,9 +424,7 @@ impl Interaction {
                         let latest = sim.peek_command();
                         latest.seq > 0
                             && (latest.time - sim.time() >= sim_frame
-                                || latest.controls.reset != sim.frame().reset
-                                || latest.controls.hair != sim.hair()
-                                || latest.controls.fix != sim.frame().fix)
+                                || sim.has_requests(&latest.controls))
                     };
                     if !ready {
                         std::thread::sleep(Duration::from_micros(200));
@@ -441,6 +444,8 @@ impl Interaction {
                     failures: sim.frame().failures,
                     fault: sim.frame().fault.clone(),
                     steps,
+                    autosave: sim.autosave(),
+                    frame: sim.frame().clone(),
                 }
             })
             .map_err(|_| InteractionError::Panic("simulation (spawn)"))?;

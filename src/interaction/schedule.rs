@@ -16,6 +16,10 @@
 //! Version 1 files (written before solver failures were announced ahead of their frame) have
 //! no `failures` field; they are read with the failures of each tick's frame, which is what
 //! such a tick knew.
+//!
+//! The styling controls ([`StyleControls`](super::StyleControls): curliness, combing ease,
+//! hairstyle save and load) are not recorded: a replay of a session that used them does not
+//! reproduce it.
 
 use super::messages::ControlState;
 use crate::model::HairType;
@@ -190,6 +194,8 @@ impl Schedule {
                             reset: small(4 + o)?,
                             fix: small(5 + o)?,
                             detach: small(6 + o)?,
+                            // Recordings carry no styling (see `Schedule`).
+                            style: Default::default(),
                         },
                         sent: Vector3::new(num(7 + o)?, num(8 + o)?, num(9 + o)?),
                     });
@@ -227,6 +233,7 @@ mod tests {
                     reset: 1,
                     fix: 2,
                     detach: 0,
+                    style: Default::default(),
                 },
                 sent: Vector3::new(1.0 / 3.0, -0.0, 1e-300),
             }],
@@ -265,6 +272,7 @@ mod tests {
                     reset: 1,
                     fix: 2,
                     detach: 0,
+                    style: Default::default(),
                 },
                 sent: Vector3::new(0.25, -0.0, 1e-300),
             }]

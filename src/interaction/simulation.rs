@@ -12,23 +12,28 @@ use super::coupling::{
 };
 use super::lod::{Lod, LodConfig, LodError, StrandView, Sweep};
 use super::messages::{
-    ContactCommand, FailureSignal, FixReport, SimCounters, SimFault, StrandFrame,
+    curl_factor, ease_factor, ContactCommand, ControlState, FailureSignal, FixReport, SimCounters,
+    SimFault, StrandFrame, StyleControls, StyleNote,
 };
+use super::pairs::{StrandAt, StrandPairs};
 use super::triple_buffer::{Publisher, Subscriber};
 use super::wisp::{settle, WispConfig};
 use crate::dynamics::StrandDynamics;
+use crate::hairstyle::Hairstyle;
 use crate::haptics::{Brush, HapticCoefficients};
-use crate::head::{Head, HeadError};
+use crate::head::{Head, HeadError, Scalp, ScalpMesh};
 use crate::loads::{
     distance_minima, Centreline, ContactParams, ScalpContact, TeethMotion, ToothState,
 };
 use crate::model::{HairType, StrandModel};
 use crate::solver::solver_for;
 use crate::solver::{SolverError, SolverKind};
-use crate::statics::{equilibrium_under_load, FixError, StaticsError};
+use crate::statics::{FixError, StaticsError};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Options of the simulation loop.
@@ -70,6 +75,31 @@ pub struct SimConfig {
     /// geometry does not, and the guides start (and reset) at their rest shape and fall onto
     /// the scalp, since `settle`'s statics solve knows no scalp.
     pub head: Option<Head>,
+    /// Contact between strands: each awake strand meets the chords of the strands near it
+    /// (held over the frame, [`crate::loads::neighbours`]) with the teeth's penalty and
+    /// friction. Off for the wisp (its row's strands are independent, as in the paper); on for
+    /// a head from a scene ([`with_head`](Self::with_head)).
+    pub strand_contact: bool,
+    /// Where the loop saves and loads the hairstyle ([`StyleControls`] `save` and `load`)
+    /// and autosaves it; `None`: those requests are refused (reported in the frame) and
+    /// nothing is autosaved.
+    pub style_files: Option<StyleFiles>,
+    /// A mesh scalp for `head`: its guides grow on the mesh and touch it, and `head.scalp` is
+    /// only the mesh's frame ([`ScalpMesh::frame`], where the region is read). `None`: the
+    /// scalp is the ellipsoid `head.scalp`.
+    pub scalp_mesh: Option<Arc<ScalpMesh>>,
+}
+
+/// The hairstyle files of a session.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StyleFiles {
+    /// The user's hairstyle: written on a save request, read on a load request.
+    pub file: PathBuf,
+    /// Written (atomically) before every operation that can fail or that changes the rest
+    /// shapes (load, fix hairstyle, a curliness change, a reset or hair type switch) and when
+    /// the session ends
+    /// ([`SimLoop::autosave`]); never the user's [`file`](Self::file).
+    pub autosave: PathBuf,
 }
 
 /// Default [`SimConfig::max_frame`]: ten nominal 2 ms frames.
@@ -93,6 +123,9 @@ impl Default for SimConfig {
                 ..LodConfig::default()
             },
             head: None,
+            strand_contact: false,
+            style_files: None,
+            scalp_mesh: None,
         }
     }
 }
@@ -100,7 +133,8 @@ impl Default for SimConfig {
 impl SimConfig {
     /// The loop for the head of a scene ([`crate::scene::HeadScene`]): its guides, hair type,
     /// model and fibres per guide, with the level of detail on ([`LodConfig::default`]: the
-    /// guides far from the brush sleep); every other option as in `self`.
+    /// guides far from the brush sleep) and contact between the guides; every other option as
+    /// in `self`.
     pub fn with_head(self, head: &crate::scene::HeadScene) -> SimConfig {
         SimConfig {
             hair: head.head.spec.hair,
@@ -111,12 +145,24 @@ impl SimConfig {
                 ..self.wisp
             },
             head: Some(head.head),
+            scalp_mesh: head.scalp.mesh().cloned(),
             lod: LodConfig {
                 everything: false,
                 ..self.lod
             },
+            strand_contact: true,
             ..self
         }
+    }
+
+    /// The surface a head's strands touch: the mesh, else the head's ellipsoid; `None`
+    /// without a head.
+    pub fn scalp(&self) -> Option<Scalp> {
+        let head = self.head.as_ref()?;
+        Some(match &self.scalp_mesh {
+            Some(m) => Scalp::Mesh(m.clone()),
+            None => Scalp::Ellipsoid(head.scalp),
+        })
     }
 
     /// The strands of `hair`: the head's guides, or the wisp's row.
@@ -127,8 +173,9 @@ impl SimConfig {
         let mut head = *head;
         head.spec.hair = hair;
         let row = self.wisp.model(hair, 0);
+        let scalp = self.scalp().expect("a head has a scalp");
         Ok(head
-            .guides()?
+            .guides_on(&scalp)?
             .into_iter()
             .map(|mut m| {
                 m.rho_i = row.rho_i;
@@ -233,6 +280,14 @@ pub struct SimLoop {
     brush_reach: f64,
     /// Simulated time the last frame advanced (s).
     last_advanced: f64,
+    /// Contact between strands ([`SimConfig::strand_contact`]).
+    pairs: StrandPairs,
+    /// Each strand's level-of-detail view, and the shape version it was built from.
+    views: Vec<StrandView>,
+    view_versions: Vec<u64>,
+    /// Each strand's rest shape at curliness step 0: the models' rest is this times
+    /// [`curl_factor`] of the applied step.
+    base_rest: Vec<Vec<f64>>,
 }
 
 impl SimLoop {
@@ -288,6 +343,10 @@ impl SimLoop {
             speeds: Vec::new(),
             brush_reach: brush_reach(&config.brush),
             last_advanced: 0.0,
+            pairs: StrandPairs::default(),
+            views: Vec::new(),
+            view_versions: Vec::new(),
+            base_rest: Vec::new(),
             config,
         };
         // Settle every hair type now: a type switch mid-session then costs no statics solve
@@ -351,6 +410,39 @@ impl SimLoop {
         i < self.strands.len() && self.lod.is_awake(i)
     }
 
+    /// Whether the controls `c` ask for something this loop has not done yet (a reset, a hair
+    /// type, a fix, a styling control or a hairstyle file request): the simulation thread then
+    /// steps at once instead of waiting for a whole frame of haptic time.
+    pub fn has_requests(&self, c: &ControlState) -> bool {
+        c.hair != self.hair
+            || c.reset != self.frame.reset
+            || c.fix != self.frame.fix
+            || c.style != self.frame.style
+    }
+
+    /// The strands' hairstyle now: every model's rest shape and every strand's state.
+    pub fn hairstyle(&self) -> Hairstyle {
+        Hairstyle::capture(
+            &self.models,
+            self.strands.iter().map(|s| s.state()),
+            self.strand_time(),
+        )
+    }
+
+    /// Writes [`hairstyle`](Self::hairstyle) to [`StyleFiles::autosave`] (atomically);
+    /// returns the file written, or why not (naming it); `None` without
+    /// [`SimConfig::style_files`]. The simulation thread calls it when the session ends.
+    pub fn autosave(&self) -> Option<Result<PathBuf, String>> {
+        let files = self.config.style_files.as_ref()?;
+        let path = &files.autosave;
+        Some(
+            self.hairstyle()
+                .save(path)
+                .map(|()| path.clone())
+                .map_err(|e| format!("autosave: {e}")),
+        )
+    }
+
     /// The latest command (what [`step`](Self::step) would use).
     pub fn peek_command(&mut self) -> ContactCommand {
         *self.commands.latest()
@@ -377,13 +469,17 @@ impl SimLoop {
         let mut failed = false;
         let c = cmd.controls;
         if c.hair != self.hair || c.reset != self.frame.reset {
+            // A reset or another hair type regrows the strands: what was styled goes.
+            self.autosave_before("a reset");
             failed |= self.rebuild_or_report(c.hair, stamp);
             self.frame.reset = c.reset;
             self.frame.fix = c.fix;
         } else if c.fix != self.frame.fix {
+            self.autosave_before("fix hairstyle");
             failed |= self.fix_hairstyle(stamp);
             self.frame.fix = c.fix;
         }
+        failed |= self.apply_style(&c.style, stamp);
         let behind = (cmd.time - self.time).max(0.0);
         let advanced = behind.min(self.config.max_frame);
         if advanced > 0.0 {
@@ -444,8 +540,10 @@ impl SimLoop {
                 None
             }
         };
-        let params = ContactParams::for_hair(self.hair);
-        let fibres = self.config.wisp.fibres;
+        let params = self.brush_params();
+        let fibres = self.fibres();
+        let (neighbours, pairs_failed) = self.neighbours((t0, t1), stamp);
+        failed |= pairs_failed;
         let teeth: Vec<_> = (0..self.strands.len())
             .map(|i| {
                 // A sleeping strand is beyond the wake margin of the sweep: no tooth reaches it.
@@ -463,17 +561,19 @@ impl SimLoop {
             .strands
             .par_iter_mut()
             .zip(teeth)
+            .zip(neighbours)
             .enumerate()
             .filter(|(i, _)| lod.is_awake(*i))
-            .map(|(i, (strand, teeth))| {
+            .map(|(i, ((strand, teeth), neighbours))| {
                 let outcome = strand
-                    .advance_teeth(t1, teeth)
-                    .map(|()| strand.contacts())
+                    .advance_among(t1, neighbours, |s| s.advance_teeth(t1, teeth.clone()))
+                    .map(|fell_back| (fell_back, strand.contacts()))
                     .map_err(|e| e.to_string());
                 (i, outcome)
             })
             .collect();
         let (advanced, any_failed) = self.take_outcomes(advanced, t1, stamp);
+        let advanced = self.count_fallbacks(advanced);
         failed |= any_failed;
         let mut contacts: Vec<_> = advanced
             .into_iter()
@@ -591,7 +691,7 @@ impl SimLoop {
 
     fn coefficients(&self) -> HapticCoefficients {
         // The law acts on the wisp; the simulated strand carries one fibre count's share of it.
-        super::haptic::coefficients(self.hair).scaled(1.0 / self.config.wisp.fibres)
+        super::haptic::coefficients(self.hair).scaled(1.0 / self.fibres())
     }
 
     /// Counts a failure of `strand` at simulation time `time`, announces it to the haptic loop
@@ -623,6 +723,7 @@ impl SimLoop {
             ForceLaw::Paper => self.integrate_paper(cmd, (t0, t1), stamp),
             ForceLaw::Contact => self.integrate_contact(cmd, (t0, t1), stamp),
         };
+        self.check_pairs();
         failed |= self.count_work(t1, stamp);
         failed
     }
@@ -668,38 +769,123 @@ impl SimLoop {
         });
         self.frame.strand_force = nalgebra::Vector3::zeros();
         self.frame.reaction = None;
-        let fibres = self.config.wisp.fibres;
+        let fibres = self.fibres();
+        let (neighbours, pairs_failed) = self.neighbours((t0, t1), stamp);
         // The strands are independent within a frame: each on a core of its own.
         let lod = &self.lod;
         let advanced: Vec<_> = self
             .strands
             .par_iter_mut()
+            .zip(neighbours)
             .enumerate()
             .filter(|(i, _)| lod.is_awake(*i))
-            .map(|(i, strand)| {
+            .map(|(i, (strand, neighbours))| {
                 let tool = segment.filter(|(k, _)| *k == i).map(|(_, s)| s);
                 let outcome = strand
-                    .advance(t1, tool)
-                    .and_then(|()| {
+                    .advance_among(t1, neighbours, |s| s.advance(t1, tool))
+                    .and_then(|fell_back| {
                         // The reaction in the frame's state: what the hand feels at this instant.
                         let reaction = match tool {
                             Some(_) => strand.reaction(i, fibres)?,
                             None => None,
                         };
                         // Its local model until the next frame, taken as long as this one.
-                        Ok(reaction
-                            .map(|r| (strand.force(), strand.local_model(r, fibres, t1 - t0))))
+                        let model = reaction
+                            .map(|r| (strand.force(), strand.local_model(r, fibres, t1 - t0)));
+                        Ok((fell_back, model))
                     })
                     .map_err(|e| e.to_string());
                 (i, outcome)
             })
             .collect();
         let (advanced, failed) = self.take_outcomes(advanced, t1, stamp);
+        let advanced = self.count_fallbacks(advanced);
         for (force, reaction) in advanced.into_iter().filter_map(|(_, r)| r) {
             self.frame.strand_force = force;
             self.frame.reaction = Some(reaction);
         }
-        failed
+        failed | pairs_failed
+    }
+
+    /// The other strands' chords each awake strand meets over `[t0, t1]`, with the contact's
+    /// parameters
+    /// ([`SimConfig::strand_contact`]; all `None` when off), less those whose core already
+    /// holds the strand's centreline at `t0` (guides that start crossed are threaded, as a
+    /// brush tooth placed inside a strand is, [`outside_teeth`](Self::outside_teeth)), and
+    /// whether a strand could not be sampled (reported).
+    fn neighbours(
+        &mut self,
+        (t0, t1): (f64, f64),
+        stamp: &mut dyn FnMut() -> f64,
+    ) -> (Vec<Option<(ContactParams, TeethMotion)>>, bool) {
+        let n = self.strands.len();
+        self.frame.strand_pairs = 0;
+        if !self.config.strand_contact {
+            return (vec![None; n], false);
+        }
+        // Hair on hair: the hair type's own friction (combing ease scales the brush's only).
+        let params = ContactParams::for_hair(self.hair);
+        let radius = params.strand_radius;
+        let at: Vec<StrandAt<'_>> = self
+            .strands
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let (q, v) = s.state();
+                StrandAt {
+                    model: s.model(),
+                    q,
+                    v,
+                    awake: self.lod.is_awake(i),
+                    version: self.frame.strands.get(i).map_or(0, |f| f.version),
+                }
+            })
+            .collect();
+        let found = self.pairs.frame(&at, radius, (t0, t1));
+        drop(at);
+        self.frame.strand_pairs = found.pairs;
+        let failed = !found.errors.is_empty();
+        for (i, e) in found.errors {
+            self.fail(i, t0, e, stamp);
+        }
+        let teeth = found
+            .teeth
+            .into_iter()
+            .enumerate()
+            .map(|(i, m)| m.and_then(|m| self.outside_teeth(i, &m, t0)))
+            .map(|m| m.map(|m| (params, m)))
+            .collect();
+        (teeth, failed)
+    }
+
+    /// Counts the strands whose frame was repeated without their neighbours
+    /// ([`CoupledStrand::advance_among`]) and drops the flag from their results.
+    fn count_fallbacks<T>(&mut self, advanced: Vec<(usize, (bool, T))>) -> Vec<(usize, T)> {
+        advanced
+            .into_iter()
+            .map(|(i, (fell_back, r))| {
+                self.frame.counters.pair_fallbacks += u64::from(fell_back);
+                (i, r)
+            })
+            .collect()
+    }
+
+    /// Counts the frame as a pair overrun when a strand with neighbours moved beyond the
+    /// broad phase's travel bound (or its end state could not be sampled to check).
+    fn check_pairs(&mut self) {
+        let strands = &self.strands;
+        let overrun = self.pairs.overrun(|i| {
+            let (q, v) = strands[i].state();
+            (strands[i].model(), q, v)
+        });
+        let missed = match overrun {
+            Ok(None) => false,
+            Ok(Some(o)) => o > 0.0,
+            Err(_) => true,
+        };
+        if missed {
+            self.frame.counters.pair_overruns += 1;
+        }
     }
 
     /// The per-strand results of a frame that ended at `t1`, each with its strand index: each
@@ -743,17 +929,27 @@ impl SimLoop {
         let tube = ContactParams::for_hair(self.hair).strand_radius;
         // Pieces of half a segment: about 5 mm for the wisp's and a head's 1 cm segments.
         let per_piece = (self.config.points_per_segment / 2).max(1);
-        let views: Vec<StrandView> = self
-            .frame
-            .strands
-            .iter()
-            .zip(&self.speeds)
-            .map(|(shape, &speed)| {
-                let points: Vec<Vector3<f64>> = shape.points.iter().map(|p| p.coords).collect();
-                StrandView::of(&points, per_piece, tube, speed)
-                    .unwrap_or_else(StrandView::everywhere)
-            })
-            .collect();
+        // A view changes only with its strand's published shape (sleeping strands' do not):
+        // rebuilt where the shape's version moved, its speed refreshed every frame.
+        let n = self.frame.strands.len();
+        self.views.truncate(n);
+        self.view_versions.truncate(n);
+        for (i, (shape, &speed)) in self.frame.strands.iter().zip(&self.speeds).enumerate() {
+            if self.view_versions.get(i) == Some(&shape.version) {
+                self.views[i].speed = speed;
+                continue;
+            }
+            let points: Vec<Vector3<f64>> = shape.points.iter().map(|p| p.coords).collect();
+            let view = StrandView::of(&points, per_piece, tube, speed)
+                .unwrap_or_else(StrandView::everywhere);
+            if i < self.views.len() {
+                self.views[i] = view;
+                self.view_versions[i] = shape.version;
+            } else {
+                self.views.push(view);
+                self.view_versions.push(shape.version);
+            }
+        }
         let to = cmd.tool.position.coords;
         let from = if self.last.seq == 0 {
             to
@@ -765,7 +961,7 @@ impl SimLoop {
             to,
             reach: self.brush_reach,
         });
-        let mut woke = self.lod.update(dt, sweep.as_ref(), &views).woke;
+        let mut woke = self.lod.update(dt, sweep.as_ref(), &self.views).woke;
         if let Some(c) = cmd.contact.filter(|_| self.config.law == ForceLaw::Paper) {
             if self.lod.wake(c.strand) {
                 woke.push(c.strand);
@@ -777,18 +973,32 @@ impl SimLoop {
                 let (q, v) = self.strands[i].state();
                 (q.to_vec(), v.to_vec())
             };
-            match self.start_strand(i, t0, &q, Some(&v)) {
-                Ok(s) => {
-                    self.strands[i] = s;
-                    self.steps_seen[i] = [0; 3];
-                }
-                Err(e) => {
-                    failed = true;
-                    self.fail(i, t0, e.to_string(), stamp);
-                }
-            }
+            failed |= self.restart_at(i, t0, &q, &v, stamp);
         }
         failed
+    }
+
+    /// Restarts strand `i` at `t` (s) in state `(q, v)` with its model as it is now; returns
+    /// whether that failed (reported, the strand kept as it was).
+    fn restart_at(
+        &mut self,
+        i: usize,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        stamp: &mut dyn FnMut() -> f64,
+    ) -> bool {
+        match self.start_strand(i, t, q, Some(v)) {
+            Ok(s) => {
+                self.strands[i] = s;
+                self.steps_seen[i] = [0; 3];
+                false
+            }
+            Err(e) => {
+                self.fail(i, t, e.to_string(), stamp);
+                true
+            }
+        }
     }
 
     /// Adds the IDA work of the frame to the counters; returns whether a counter could not be
@@ -857,14 +1067,14 @@ impl SimLoop {
                 return e.clone();
             }
         }
-        let (Some(head), true) = (self.config.head, self.config.settle) else {
+        let (Some(scalp), true) = (self.config.scalp(), self.config.settle) else {
             return models.iter().map(|m| (m.rest.clone(), false)).collect();
         };
         let params = ContactParams::for_hair(hair);
         let kind = self.config.solver;
         let shapes: Vec<(Vec<f64>, bool)> = models
             .par_iter()
-            .map(|m| match settle_on_scalp(m, head.scalp, params, kind) {
+            .map(|m| match settle_on_scalp(m, scalp.clone(), params, kind) {
                 Some(q) => (q, true),
                 None => (m.rest.clone(), false),
             })
@@ -885,9 +1095,9 @@ impl SimLoop {
         let dynamics = (self.factory)(model)?;
         let w = &self.config.wisp;
         let failed = |source| SimError::Strand { strand: i, source };
-        let scalp = match &self.config.head {
-            Some(head) => Some(
-                ScalpContact::new(ContactParams::for_hair(self.hair), head.scalp, model)
+        let scalp = match self.config.scalp() {
+            Some(scalp) => Some(
+                ScalpContact::new(ContactParams::for_hair(self.hair), scalp, model)
                     .map_err(|e| failed(e.into()))?,
             ),
             None => None,
@@ -905,18 +1115,25 @@ impl SimLoop {
             None => vec![(self.equilibrium(hair)?, self.config.settle); models.len()],
         };
         self.hair = hair;
+        self.base_rest = models.iter().map(|m| m.rest.clone()).collect();
         self.models = models;
+        let curled = self.frame.style.curl != 0;
+        self.scale_rest();
         self.strands = shapes
             .iter()
             .enumerate()
             .map(|(i, (q, _))| self.start_strand(i, self.strand_time(), q, None))
             .collect::<Result<_, _>>()?;
         self.steps_seen = vec![[0; 3]; self.strands.len()];
+        self.pairs.clear();
+        self.views.clear();
+        self.view_versions.clear();
         self.sampled.clear();
         self.speeds = vec![0.0; self.strands.len()];
         self.lod = Lod::new(self.config.lod, self.strands.len())?;
         for (i, (_, at_rest)) in shapes.iter().enumerate() {
-            if !at_rest {
+            // A curliness step moves the rest shape off the one the shapes are at rest for.
+            if !at_rest || curled {
                 // Released from the rest shape, not at an equilibrium: it moves.
                 self.lod.wake(i);
             }
@@ -967,6 +1184,8 @@ impl SimLoop {
             let previous = std::mem::replace(&mut self.models[i].rest, fixed.rest);
             match self.start_strand(i, self.strand_time(), &q, Some(&v)) {
                 Ok(s) => {
+                    let f = curl_factor(self.frame.style.curl);
+                    self.base_rest[i] = self.models[i].rest.iter().map(|x| x / f).collect();
                     self.strands[i] = s;
                     self.steps_seen[i] = [0; 3];
                     report.fixed += 1;
@@ -982,6 +1201,175 @@ impl SimLoop {
             }
         }
         self.frame.fix_report = Some(report);
+        failed
+    }
+
+    /// Reports a hairstyle operation in the frame ([`StrandFrame::style_note`]).
+    fn note(&mut self, failed: bool, message: String) {
+        let seq = self.frame.style_note.as_ref().map_or(1, |n| n.seq + 1);
+        self.frame.style_note = Some(StyleNote {
+            seq,
+            failed,
+            message,
+        });
+    }
+
+    /// Autosaves before `what`; returns whether the autosave was written (or there is none to
+    /// write). A failed autosave is reported in the frame.
+    fn autosave_before(&mut self, what: &str) -> bool {
+        match self.autosave() {
+            Some(Err(e)) => {
+                self.note(true, format!("{e} (before {what})"));
+                false
+            }
+            _ => true,
+        }
+    }
+
+    /// The brush's contact with the hair: the hair type's, with the friction coefficient
+    /// times the combing ease's [`ease_factor`].
+    pub fn brush_params(&self) -> ContactParams {
+        let mut p = ContactParams::for_hair(self.hair);
+        p.friction.mu *= ease_factor(self.frame.style.ease);
+        p
+    }
+
+    /// Real fibres per simulated strand: the wisp's (or the scene's) times the combing ease's
+    /// [`ease_factor`].
+    pub fn fibres(&self) -> f64 {
+        self.config.wisp.fibres * ease_factor(self.frame.style.ease)
+    }
+
+    /// Applies the styling controls of `s` that differ from those applied, in this order:
+    /// combing ease (from this frame on), curliness (autosave, then every strand restarts
+    /// from its state with its base rest shape times [`curl_factor`]), a save to
+    /// [`StyleFiles::file`], a load from it (autosave first). Returns whether a strand failed.
+    fn apply_style(&mut self, s: &StyleControls, stamp: &mut dyn FnMut() -> f64) -> bool {
+        let applied = self.frame.style;
+        let mut failed = false;
+        if s.ease != applied.ease {
+            self.frame.style.ease = s.ease;
+            let k = ease_factor(s.ease);
+            self.note(
+                false,
+                format!(
+                    "combing ease {:+}: friction coefficient and wisp scale x{k} ({:.0} fibres per guide)",
+                    s.ease,
+                    self.fibres()
+                ),
+            );
+        }
+        if s.curl != applied.curl {
+            self.autosave_before("a curliness change");
+            self.frame.style.curl = s.curl;
+            self.scale_rest();
+            failed |= self.restart_all(None, stamp);
+            self.note(
+                false,
+                format!(
+                    "curliness {:+}: rest twist and bends x{:.2}",
+                    s.curl,
+                    curl_factor(s.curl)
+                ),
+            );
+        }
+        if s.save != applied.save {
+            self.frame.style.save = s.save;
+            self.save_style();
+        }
+        if s.load != applied.load {
+            self.frame.style.load = s.load;
+            failed |= self.load_style(stamp);
+        }
+        failed
+    }
+
+    /// Every model's rest shape: its base rest times the applied curliness's factor.
+    fn scale_rest(&mut self) {
+        let f = curl_factor(self.frame.style.curl);
+        for (m, base) in self.models.iter_mut().zip(&self.base_rest) {
+            m.rest = base.iter().map(|x| x * f).collect();
+        }
+    }
+
+    /// The base rest shapes (at curliness 0) of the models' current rest shapes.
+    fn unscale_rest(&mut self) {
+        let f = curl_factor(self.frame.style.curl);
+        self.base_rest = self
+            .models
+            .iter()
+            .map(|m| m.rest.iter().map(|x| x / f).collect())
+            .collect();
+    }
+
+    /// Restarts every strand with its model's (new) rest shape, from `states` or else from its
+    /// own state (no jump in position: `q` is kept), and wakes it (a strand asleep at the old
+    /// rest's equilibrium is not at the new one's); returns whether one failed.
+    fn restart_all(
+        &mut self,
+        states: Option<Vec<(Vec<f64>, Vec<f64>)>>,
+        stamp: &mut dyn FnMut() -> f64,
+    ) -> bool {
+        let t = self.strand_time();
+        let mut failed = false;
+        for i in 0..self.strands.len() {
+            let (q, v) = match &states {
+                Some(st) => st[i].clone(),
+                None => {
+                    let (q, v) = self.strands[i].state();
+                    (q.to_vec(), v.to_vec())
+                }
+            };
+            failed |= self.restart_at(i, t, &q, &v, stamp);
+            self.lod.wake(i);
+        }
+        self.sampled.clear();
+        failed
+    }
+
+    /// Saves the hairstyle to [`StyleFiles::file`], reporting the outcome in the frame.
+    fn save_style(&mut self) {
+        let Some(path) = self.config.style_files.as_ref().map(|f| f.file.clone()) else {
+            self.note(true, "save: no hairstyle file in this session".to_owned());
+            return;
+        };
+        match self.hairstyle().save(&path) {
+            Ok(()) => self.note(false, format!("saved {}", path.display())),
+            Err(e) => self.note(true, format!("save: {e}")),
+        }
+    }
+
+    /// Loads the hairstyle of [`StyleFiles::file`] after an autosave (not at all if that
+    /// fails: the current style would be lost): rest shapes and states, every strand
+    /// restarted from the file's state. A file of another version or head, or that does not
+    /// fit the strands, is refused with the error naming the file and field, and nothing
+    /// changes. Returns whether a strand failed to restart.
+    fn load_style(&mut self, stamp: &mut dyn FnMut() -> f64) -> bool {
+        let Some(path) = self.config.style_files.as_ref().map(|f| f.file.clone()) else {
+            self.note(true, "load: no hairstyle file in this session".to_owned());
+            return false;
+        };
+        if !self.autosave_before("the load") {
+            return false;
+        }
+        let style = match Hairstyle::load(&path, &self.models) {
+            Ok(s) => s,
+            Err(e) => {
+                self.note(true, format!("load refused: {e}"));
+                return false;
+            }
+        };
+        let states = style.apply(&mut self.models);
+        self.unscale_rest();
+        let failed = self.restart_all(Some(states), stamp);
+        self.note(
+            false,
+            format!(
+                "loaded {} ({} strands)",
+                path.display(),
+                style.strands.len()
+            ),
+        );
         failed
     }
 
@@ -1034,27 +1422,23 @@ impl SimLoop {
     }
 }
 
-/// A head's guide at rest on `scalp` under gravity: Newton on the statics with the scalp's
-/// penalty contact ([`equilibrium_under_load`]), gravity applied in four steps from the rest
-/// shape as [`settle`] does, to a residual of `1e-10 EI`, on the equations of `kind`. `None`
-/// where a step does not converge (the guide then starts at its rest shape and falls).
+/// A head's guide at rest on `scalp` under gravity: the local minimum of its potential energy
+/// (elastic, gravitational and the scalp penalty's) that a shifted Newton descent reaches from
+/// its rest shape ([`rest_on_scalp`](crate::statics::rest_on_scalp)), to a residual of `1e-9
+/// EI` (N m; or the rounding floor where the descent stalls below `1e4` times that), on the
+/// equations of `kind`. `None` where it does not converge (the guide then starts at
+/// its rest shape and falls).
 pub fn settle_on_scalp(
     model: &StrandModel,
-    scalp: crate::head::Ellipsoid,
+    scalp: impl Into<Scalp>,
     params: ContactParams,
     kind: SolverKind,
 ) -> Option<Vec<f64>> {
-    const STEPS: usize = 4;
-    let mut q = model.rest.clone();
-    for step in 1..=STEPS {
-        let mut scaled = model.clone();
-        scaled.gravity *= step as f64 / STEPS as f64;
-        let mut dynamics = solver_for(&scaled, kind).ok()?;
-        let mut scalp = ScalpContact::new(params, scalp, &scaled).ok()?;
-        q = equilibrium_under_load(dynamics.as_mut(), &mut scalp, 0.0, &q, 1e-10 * model.ei)
-            .ok()?;
-    }
-    Some(q)
+    let mut dynamics = solver_for(model, kind).ok()?;
+    let mut scalp = ScalpContact::new(params, scalp.into(), model).ok()?;
+    crate::statics::rest_on_scalp(dynamics.as_mut(), &mut scalp, &model.rest, 1e-9 * model.ei)
+        .ok()
+        .map(|(q, _)| q)
 }
 
 /// Largest distance of a tooth's surface from the tool point (m): the brush's reach around

@@ -290,7 +290,7 @@ impl TeethContact {
         let radius = self.params.strand_radius;
         // Candidates first (the search borrows the model), then forces with the solver's J.
         let length = dynamics.model().length();
-        let candidates: Vec<(usize, f64, Vector3<f64>)> = {
+        let candidates: Vec<(usize, f64, Vector3<f64>, f64)> = {
             let line = Centreline::new(dynamics.model(), q);
             let found = (0..self.motion.len()).flat_map(|k| {
                 let tooth = self.motion.tooth(k, t);
@@ -298,15 +298,15 @@ impl TeethContact {
                 minima.into_iter().map(move |s| (k, s))
             });
             if self.motion.is_grouped() {
-                self.deepest_per_body(&line, t, found.collect())
+                self.blend_per_body(&line, t, found.collect())
             } else {
-                found.map(|(k, s)| (k, s, line.at(s).1)).collect()
+                found.map(|(k, s)| (k, s, line.at(s).1, 1.0)).collect()
             }
         };
         self.contacts.clear();
         let mut jac = std::mem::take(&mut self.jac);
         let v = DVector::from_column_slice(v);
-        for (k, s, tangent) in candidates {
+        for (k, s, tangent, weight) in candidates {
             let tooth = self.motion.tooth(k, t);
             let r = dynamics.point_jacobian(q, s, &mut jac);
             let jv = &jac * &v;
@@ -317,7 +317,7 @@ impl TeethContact {
                 velocity,
                 end: s <= 0.0 || s >= length,
             };
-            if let Some(terms) = self.terms(k, s, &tooth, &at) {
+            if let Some(terms) = self.terms(k, s, &tooth, &at).map(|t| t.scaled(weight)) {
                 each(&terms, &jac);
                 self.contacts.push(terms.report);
             }
@@ -325,15 +325,21 @@ impl TeethContact {
         self.jac = jac;
     }
 
-    /// Of the minima `(tooth, s)` of teeth of one body within `2 (R + r)` of arclength of each
-    /// other (two chords meeting where the strand crosses their shared vertex), the deepest,
-    /// with the tangent there; sorted by body and arclength.
-    fn deepest_per_body(
+    /// The minima `(tooth, s)` with their weights: where teeth of one body have minima within
+    /// `2 (R + r)` of arclength of each other (two chords meeting where the strand crosses
+    /// their shared vertex), one cluster whose weights `d_k^4 / sum d^4` (`d` the depth, zero
+    /// where apart) sum to 1, so the body pushes once, not once per chord; elsewhere weight 1.
+    /// The weights are continuous in the state (C3 as a depth leaves zero), where keeping
+    /// only the deepest of a cluster jumps from one contact point to the other as a strand
+    /// slides over the vertex: a strand pinched there between a tooth and the neighbour
+    /// stalled IDA at `h` ~ 1e-7 s (`tests/strand_contact_loop.rs`). Their change with the
+    /// state is left out of the Jacobian. Sorted by body and arclength.
+    fn blend_per_body(
         &self,
         line: &Centreline<'_>,
         t: f64,
         found: Vec<(usize, f64)>,
-    ) -> Vec<(usize, f64, Vector3<f64>)> {
+    ) -> Vec<(usize, f64, Vector3<f64>, f64)> {
         let radius = self.params.strand_radius;
         let mut found: Vec<(usize, usize, f64, f64, Vector3<f64>)> = found
             .into_iter()
@@ -345,25 +351,30 @@ impl TeethContact {
             })
             .collect();
         found.sort_by(|a, b| a.0.cmp(&b.0).then(a.2.total_cmp(&b.2)));
-        let mut kept: Vec<(usize, usize, f64, f64, Vector3<f64>)> = Vec::new();
-        for c in found {
-            match kept.last_mut() {
-                Some(last)
-                    if last.0 == c.0
-                        && last.1 != c.1
-                        && c.2 - last.2 <= {
-                            let tooth = self.motion.tooth(c.1, t);
-                            2.0 * (tooth.radius + radius)
-                        } =>
-                {
-                    if c.3 > last.3 {
-                        *last = c;
-                    }
-                }
-                _ => kept.push(c),
+        let mut out = Vec::with_capacity(found.len());
+        let mut cluster: Vec<(usize, usize, f64, f64, Vector3<f64>)> = Vec::new();
+        let flush = |cluster: &mut Vec<(usize, usize, f64, f64, Vector3<f64>)>,
+                     out: &mut Vec<(usize, f64, Vector3<f64>, f64)>| {
+            let g = |d: f64| d.max(0.0).powi(4);
+            let total: f64 = cluster.iter().map(|c| g(c.3)).sum();
+            for c in cluster.drain(..) {
+                // No member touches: none acts (each would find itself apart anyway).
+                let w = if total > 0.0 { g(c.3) / total } else { 0.0 };
+                out.push((c.1, c.2, c.4, w));
             }
+        };
+        for c in found {
+            let joins = cluster.last().is_some_and(|last| {
+                let tooth = self.motion.tooth(c.1, t);
+                last.0 == c.0 && last.1 != c.1 && c.2 - last.2 <= 2.0 * (tooth.radius + radius)
+            });
+            if !joins {
+                flush(&mut cluster, &mut out);
+            }
+            cluster.push(c);
         }
-        kept.into_iter().map(|(_, k, s, _, t)| (k, s, t)).collect()
+        flush(&mut cluster, &mut out);
+        out
     }
 
     /// The contact of tooth `k` at arclength `s` with the strand there (`at`); `None` unless the
@@ -445,6 +456,29 @@ impl TeethContact {
             rate_grad,
             turn,
         })
+    }
+}
+
+impl Terms {
+    /// The contact's force and every derivative taken `weight` times (a share of a body's
+    /// push, [`TeethContact::blend_per_body`]).
+    fn scaled(mut self, weight: f64) -> Terms {
+        if weight == 1.0 {
+            return self;
+        }
+        let r = &mut self.report;
+        r.normal_force *= weight;
+        r.normal_damping *= weight;
+        r.friction *= weight;
+        r.tool_stiffness *= weight;
+        r.tool_damping *= weight;
+        let n = &mut self.normal;
+        n.total *= weight;
+        n.damping *= weight;
+        n.d_penetration *= weight;
+        n.d_rate *= weight;
+        self.turn *= weight;
+        self
     }
 }
 

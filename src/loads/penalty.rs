@@ -125,6 +125,22 @@ impl NormalLaw {
         }
     }
 
+    /// The elastic energy `U(p) = integral of e from 0 to p` (J) stored at penetration `p` (m):
+    /// `k delta^2 (x^4 / 4 - x^5 / 10)` over the onset, `0.15 k delta^2 + k ((p^2 - delta^2) / 2 -
+    /// delta (p - delta) / 2)` beyond it; zero for `p <= 0`. The potential whose gradient is the
+    /// elastic part of the force (for energy-based statics).
+    pub fn energy(&self, p: f64) -> f64 {
+        let (k, delta) = (self.stiffness, self.onset);
+        if p <= 0.0 {
+            0.0
+        } else if p < delta {
+            let x = p / delta;
+            k * delta * delta * x.powi(4) * (0.25 - 0.1 * x)
+        } else {
+            k * (0.15 * delta * delta + 0.5 * (p * p - delta * delta) - 0.5 * delta * (p - delta))
+        }
+    }
+
     /// The damping ramp `w(p) = e'(p) / k` in `[0, 1]` and its derivative (1/m).
     fn ramp(&self, p: f64) -> (f64, f64) {
         if p <= 0.0 {
@@ -195,6 +211,23 @@ mod tests {
                 "{p}"
             );
         }
+        // The energy's derivative is the elastic force (central differences, step 1e-3 delta:
+        // truncation (1e-3)^2 of the force's curvature, measured 1e-7 relative).
+        for p in [
+            0.3 * law.onset,
+            0.9 * law.onset,
+            1.5 * law.onset,
+            20.0 * law.onset,
+        ] {
+            let h = 1e-3 * law.onset;
+            let slope = (law.energy(p + h) - law.energy(p - h)) / (2.0 * h);
+            let elastic = law.force(p, 0.0).total;
+            assert!(
+                (slope - elastic).abs() < 1e-5 * elastic,
+                "{p}: {slope} {elastic}"
+            );
+        }
+        assert_eq!(law.energy(-1e-9), 0.0);
         assert_eq!(law.force(0.0, 1.0).total, 0.0);
         assert_eq!(law.force(-1e-9, -1.0).total, 0.0);
         // A fast separation would make the damped force negative: it is clamped to zero.

@@ -1,4 +1,5 @@
-//! Unilateral contact of one strand with the scalp (a fixed ellipsoid), as a [`Load`] of its IDA
+//! Unilateral contact of one strand with the scalp (a fixed ellipsoid or triangle mesh,
+//! [`Scalp`]), as a [`Load`] of its IDA
 //! problem: the strand is a tube of the hair's radius around its centreline, pushed out of the
 //! head by the teeth's penalty ([`super::penalty`]) and held by their regularised Coulomb
 //! friction ([`super::friction`]) at material sample points of the centreline.
@@ -16,13 +17,14 @@
 //! `g_root` the root's distance): where the root's straight tangent has lifted the tube clear
 //! with a factor 2 to spare. The clamped stretch before it is not checked.
 //!
-//! Distance: [`Ellipsoid::probe`]'s estimate `g = F / |grad F|` (exact on a sphere); gap
+//! Distance: [`Ellipsoid::probe`]'s estimate `g = F / |grad F|` (exact on a sphere), or
+//! [`ScalpMesh::probe`](crate::head::ScalpMesh::probe)'s exact distance to the triangles; gap
 //! `g - r`, normal force along the level's normal `n`, penetration rate `-n . v` (the scalp is
 //! still), slip `(I - n n^T) v`. All SI.
 
 use super::{add_jt_m_j, subtract_point_force, Centreline, ContactError, ContactParams};
 use crate::dynamics::{ContactUnsupported, Load, StrandDynamics};
-use crate::head::Ellipsoid;
+use crate::head::{Ellipsoid, Scalp};
 use crate::model::StrandModel;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
@@ -61,7 +63,7 @@ impl ScalpPoint {
     }
 }
 
-/// A strand against a fixed ellipsoidal scalp: penalty normal force and friction at sample
+/// A strand against a fixed scalp (ellipsoid or mesh): penalty normal force and friction at sample
 /// points of its centreline.
 ///
 /// As a [`Load`]: [`Load::apply`] only records the time and leaves the solver's built-in point
@@ -71,7 +73,7 @@ impl ScalpPoint {
 #[derive(Clone, Debug)]
 pub struct ScalpContact {
     params: ContactParams,
-    scalp: Ellipsoid,
+    scalp: Scalp,
     /// Arclengths of the sample points (m), increasing.
     samples: Vec<f64>,
     /// Bound on the dip between samples on the rest shape (m).
@@ -95,28 +97,13 @@ impl ScalpContact {
     /// friction; [`ContactParams::for_hair`]). Places the sample points (module documentation).
     pub fn new(
         params: ContactParams,
-        scalp: Ellipsoid,
+        scalp: impl Into<Scalp>,
         model: &StrandModel,
     ) -> Result<Self, ContactError> {
         params.validate()?;
-        for (name, a) in [
-            ("scalp radii.x", scalp.radii.x),
-            ("scalp radii.y", scalp.radii.y),
-            ("scalp radii.z", scalp.radii.z),
-        ] {
-            if !(a.is_finite() && a > 0.0) {
-                return Err(ContactError::Parameter {
-                    name,
-                    value: a,
-                    why: "must be finite and > 0 m",
-                });
-            }
-        }
-        if let Some(&c) = scalp.centre.iter().find(|c| !c.is_finite()) {
-            return Err(ContactError::NonFinite {
-                what: "scalp centre".into(),
-                value: c,
-            });
+        let scalp = scalp.into();
+        if let Scalp::Ellipsoid(e) = &scalp {
+            check_ellipsoid(e)?;
         }
         let (samples, dip) = sample_arclengths(model, &scalp, params.strand_radius);
         Ok(ScalpContact {
@@ -135,7 +122,7 @@ impl ScalpContact {
     }
 
     /// The scalp.
-    pub fn scalp(&self) -> &Ellipsoid {
+    pub fn scalp(&self) -> &Scalp {
         &self.scalp
     }
 
@@ -164,6 +151,24 @@ impl ScalpContact {
     pub fn evaluate(&mut self, y: &[f64], dynamics: &mut dyn StrandDynamics) -> &[ScalpPoint] {
         self.visit(y, dynamics, |_, _| {});
         &self.contacts
+    }
+
+    /// The penalty's stored energy (J) at curvatures `q`, summed over the touching samples
+    /// ([`NormalLaw::energy`](super::NormalLaw::energy) of each one's penetration), with
+    /// `dynamics`' own kinematics. At rest (`v = 0`) friction and damping vanish and the
+    /// scalp's force is minus this energy's gradient (up to the angle between the force's
+    /// direction `n` and `grad g`, of the order of the gap times the scalp's curvature: 1e-3
+    /// at a gap of one radius on the default head), so elastic plus gravitational
+    /// plus this energy is what statics minimises ([`crate::statics::rest_on_scalp`]).
+    pub fn potential(&mut self, q: &[f64], dynamics: &mut dyn StrandDynamics) -> f64 {
+        let y: Vec<f64> = q
+            .iter()
+            .copied()
+            .chain(std::iter::repeat_n(0.0, q.len()))
+            .collect();
+        let law = self.params.normal;
+        self.evaluate(&y, dynamics);
+        self.contacts.iter().map(|c| law.energy(-c.gap)).sum()
     }
 
     /// Finds every touching sample at `y`, records it, and hands its terms and `J(s)` to `each`.
@@ -249,9 +254,33 @@ impl ScalpContact {
     }
 }
 
+/// Refuses an ellipsoid with a non-finite or non-positive semi-axis, or a non-finite centre.
+fn check_ellipsoid(scalp: &Ellipsoid) -> Result<(), ContactError> {
+    for (name, a) in [
+        ("scalp radii.x", scalp.radii.x),
+        ("scalp radii.y", scalp.radii.y),
+        ("scalp radii.z", scalp.radii.z),
+    ] {
+        if !(a.is_finite() && a > 0.0) {
+            return Err(ContactError::Parameter {
+                name,
+                value: a,
+                why: "must be finite and > 0 m",
+            });
+        }
+    }
+    if let Some(&c) = scalp.centre.iter().find(|c| !c.is_finite()) {
+        return Err(ContactError::NonFinite {
+            what: "scalp centre".into(),
+            value: c,
+        });
+    }
+    Ok(())
+}
+
 /// The sample arclengths of `model` against `scalp` for a tube of `radius` (m), and the dip
 /// bound (m) between them (module documentation).
-fn sample_arclengths(model: &StrandModel, scalp: &Ellipsoid, radius: f64) -> (Vec<f64>, f64) {
+fn sample_arclengths(model: &StrandModel, scalp: &Scalp, radius: f64) -> (Vec<f64>, f64) {
     let length = model.length();
     let per = model.coords_per_segment();
     // The centreline's curvature is the bending part of the Darboux vector (twist is index 0).

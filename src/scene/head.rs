@@ -1,16 +1,22 @@
-//! The `[head]` section of a scene: a scalp (ellipsoid) and guide strands grown from a region of
-//! it ([`crate::head`]), every value checked and an error naming field and line. Angles are in
-//! degrees in the file, lengths in m.
+//! The `[head]` section of a scene: a scalp (ellipsoid, or a triangle mesh from an OBJ file:
+//! `scalp = { mesh = "head.obj", scale = 1.0, offset = [0, 0, 0] }`, the path relative to the
+//! scene file) and guide strands grown from a region of it ([`crate::head`]), every value checked
+//! and an error naming field and line (and, for the mesh, the file). Angles are in degrees in
+//! the file, lengths in m.
 
 use super::{
     Checker, Num, Scene, SceneError, MAX_EXTENT, MAX_LENGTH, MAX_SEGMENTS, MIN_SEGMENT_LENGTH,
 };
-use crate::head::{Ellipsoid, GuideSpec, Head, HeadError, Region, Style, MAX_GUIDES};
+use crate::head::{
+    Ellipsoid, GuideSpec, Head, HeadError, Region, Scalp, ScalpMesh, Style, MAX_GUIDES,
+};
 use crate::interaction::MAX_FIBRES;
 use crate::loads::{ContactError, ContactParams, ScalpContact};
 use crate::model::{HairType, ModelKind, StrandModel};
 use nalgebra::Vector3;
 use serde::Deserialize;
+use std::path::Path;
+use std::sync::Arc;
 use toml::Spanned;
 
 /// Range of each scalp semi-axis (m): a head is about 0.1 m; a scalp of 1 cm to 1 m still
@@ -21,10 +27,32 @@ pub const SCALP_RADIUS_RANGE: (f64, f64) = (0.01, 1.0);
 /// and a guide stands for at least one of them.
 pub const MAX_DENSITY: f64 = 300.0;
 
+/// Largest scale factor of a scalp mesh's coordinates (a file in micrometres is scaled by
+/// 1e-6, in km by 1e3): the scaled mesh must still fit [`SCALP_RADIUS_RANGE`].
+pub const MAX_MESH_SCALE: f64 = 1e3;
+
+/// `scalp = { mesh = "...", scale = ..., offset = [...] }`: a triangle-mesh scalp.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScalpSection {
+    /// OBJ file, relative to the scene file's folder (closed, oriented, manifold:
+    /// [`ScalpMesh::new`]).
+    pub mesh: Spanned<String>,
+    /// Factor from the file's units to m (default 1).
+    #[serde(default)]
+    pub scale: Option<Spanned<f64>>,
+    /// Added to every scaled vertex (m; default 0).
+    #[serde(default)]
+    pub offset: Option<Spanned<[f64; 3]>>,
+}
+
 /// `[head]`: where the scalp is, where hair grows on it and what the guides are.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HeadSection {
+    /// A mesh scalp instead of the ellipsoid (then `centre` and `radii` are refused).
+    #[serde(default)]
+    pub scalp: Option<Spanned<ScalpSection>>,
     /// Centre of the scalp ellipsoid (m; default the origin).
     #[serde(default)]
     pub centre: Option<Spanned<[f64; 3]>>,
@@ -88,8 +116,12 @@ type Strands = Vec<(StrandModel, Vec<f64>)>;
 /// A head of a scene, its guides among the scene's strands.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HeadScene {
-    /// Scalp, region, guides and model; its scalp is the one every strand of the scene touches.
+    /// Region, guides and model; its scalp is the ellipsoid, or on a mesh the mesh's frame
+    /// ([`ScalpMesh::frame`]).
     pub head: Head,
+    /// The surface every strand of the scene touches: `Scalp::Ellipsoid(head.scalp)` or the
+    /// mesh.
+    pub scalp: Scalp,
     /// Real fibres per guide.
     pub fibres: f64,
     /// Indices of the guides in [`super::Scene::strands`].
@@ -104,7 +136,7 @@ impl Scene {
             return Ok(None);
         };
         let params = ContactParams::for_hair(self.hair[i]);
-        ScalpContact::new(params, head.head.scalp, &self.strands[i].0).map(Some)
+        ScalpContact::new(params, head.scalp.clone(), &self.strands[i].0).map(Some)
     }
 }
 
@@ -148,6 +180,26 @@ impl Checker<'_> {
         gravity: Vector3<f64>,
         nu: f64,
     ) -> Result<(HeadScene, Strands), SceneError> {
+        let (scalp_surface, scalp) = match &h.scalp {
+            Some(section) => {
+                let mesh = Arc::new(self.scalp_mesh(h, section)?);
+                let frame = mesh.frame();
+                (Scalp::Mesh(mesh), frame)
+            }
+            None => {
+                let e = self.ellipsoid(h)?;
+                (Scalp::Ellipsoid(e), e)
+            }
+        };
+        let area = match &scalp_surface {
+            Scalp::Mesh(m) => self.region(h)?.area_on(m, &scalp),
+            Scalp::Ellipsoid(e) => self.region(h)?.area(e),
+        };
+        self.grown(h, gravity, nu, scalp_surface, scalp, area)
+    }
+
+    /// The ellipsoid of `centre` and `radii` (defaults [`Ellipsoid::head`]).
+    fn ellipsoid(&self, h: &HeadSection) -> Result<Ellipsoid, SceneError> {
         let default = Ellipsoid::head();
         let centre = match &h.centre {
             Some(c) => self.bounded_vector(
@@ -175,7 +227,79 @@ impl Checker<'_> {
             }
             None => default.radii,
         };
-        let scalp = Ellipsoid { centre, radii };
+        Ok(Ellipsoid { centre, radii })
+    }
+
+    /// The mesh scalp of `section`: read relative to the scene file's folder, scaled and
+    /// offset, its frame's semi-axes within [`SCALP_RADIUS_RANGE`].
+    fn scalp_mesh(
+        &self,
+        h: &HeadSection,
+        section: &Spanned<ScalpSection>,
+    ) -> Result<ScalpMesh, SceneError> {
+        let s = section.get_ref();
+        let ellipsoid_only = "is read by the ellipsoid scalp only; a mesh scalp is placed by scalp.scale and scalp.offset";
+        if let Some(c) = &h.centre {
+            return Err(self.err(c, "head.centre", ellipsoid_only));
+        }
+        if let Some(r) = &h.radii {
+            return Err(self.err(r, "head.radii", ellipsoid_only));
+        }
+        let scale = self.optional_within(
+            &s.scale,
+            "head.scalp.scale",
+            1.0,
+            (0.0, MAX_MESH_SCALE),
+            true,
+            "",
+            "the factor from the file's units to m",
+        )?;
+        let offset = match &s.offset {
+            Some(o) => self.bounded_vector(
+                o,
+                "head.scalp.offset",
+                MAX_EXTENT,
+                " m",
+                "a scene is a head of hair, not a landscape",
+            )?,
+            None => Vector3::zeros(),
+        };
+        let file = Path::new(self.origin)
+            .parent()
+            .unwrap_or(Path::new(""))
+            .join(s.mesh.get_ref());
+        let mesh = ScalpMesh::load(&file, scale, offset)
+            .map_err(|e| self.err(&s.mesh, "head.scalp.mesh", e.to_string()))?;
+        let radii = mesh.frame().radii;
+        let (lo, hi) = SCALP_RADIUS_RANGE;
+        if let Some((i, a)) = radii
+            .iter()
+            .enumerate()
+            .find(|(_, a)| !(lo..=hi).contains(*a))
+        {
+            let why = format!(
+                "{}: half-extent {} = {} m after scale {} must lie in [{lo}, {hi}] m: a head is about 0.1 m (is the file in other units? set scale)",
+                file.display(),
+                ["x", "y", "z"][i],
+                Num(*a),
+                Num(scale)
+            );
+            let at = s
+                .scale
+                .as_ref()
+                .map_or(self.line(&s.mesh), |x| self.line(x));
+            return Err(SceneError::Invalid {
+                origin: self.origin.into(),
+                line: at,
+                field: "head.scalp.scale".into(),
+                why,
+            });
+        }
+        Ok(mesh)
+    }
+
+    /// The hair region of `crown_angle`, `hairline_angle` and `face_half_width`.
+    fn region(&self, h: &HeadSection) -> Result<Region, SceneError> {
         let r = Region::default();
         let degrees = |s: &Option<Spanned<f64>>, field: &str, default: f64, why: &str| {
             self.optional_within(
@@ -189,7 +313,7 @@ impl Checker<'_> {
             )
             .map(f64::to_radians)
         };
-        let region = Region {
+        Ok(Region {
             crown_angle: degrees(
                 &h.crown_angle,
                 "head.crown_angle",
@@ -208,7 +332,21 @@ impl Checker<'_> {
                 r.face_half_width,
                 "half the face's azimuth range",
             )?,
-        };
+        })
+    }
+
+    /// The guides of `h` grown on `surface` (`scalp` its ellipsoid or frame), the region's
+    /// area on it `area` (m^2).
+    fn grown(
+        &self,
+        h: &HeadSection,
+        gravity: Vector3<f64>,
+        nu: f64,
+        surface: Scalp,
+        scalp: Ellipsoid,
+        area: f64,
+    ) -> Result<(HeadScene, Strands), SceneError> {
+        let region = self.region(h)?;
         let hair = HairType::parse(h.hair.get_ref()).ok_or_else(|| {
             let why = format!(
                 "unknown hair type {:?}; use H1, H2, GA1 or GC3",
@@ -273,7 +411,7 @@ impl Checker<'_> {
             "",
             "the real fibres one guide stands for",
         )?;
-        if region.area(&scalp) <= 0.0 {
+        if area <= 0.0 {
             let span = h.crown_angle.as_ref().or(h.hairline_angle.as_ref());
             let why = "with hairline_angle the region holds no area: no root can grow";
             return Err(match span {
@@ -281,7 +419,7 @@ impl Checker<'_> {
                 None => self.err(&h.segments, "head.crown_angle", why),
             });
         }
-        let count = self.guide_count(h, &scalp, &region)?;
+        let count = self.guide_count(h, area)?;
         let spec = GuideSpec {
             count,
             length: (lo, hi),
@@ -301,7 +439,7 @@ impl Checker<'_> {
             spec,
             model,
         };
-        let grown = head.guides().map_err(|e| {
+        let grown = head.guides_on(&surface).map_err(|e| {
             let field = match e {
                 HeadError::EmptyRegion => "head.crown_angle",
                 _ => "head",
@@ -325,6 +463,7 @@ impl Checker<'_> {
         Ok((
             HeadScene {
                 head,
+                scalp: surface,
                 fibres,
                 guides: 0..count,
             },
@@ -332,14 +471,44 @@ impl Checker<'_> {
         ))
     }
 
-    /// `guides`, or `density` times the region's area: exactly one of them, 1 to
-    /// [`MAX_GUIDES`] guides.
-    fn guide_count(
+    /// Refuses a `[[strand]]` group of a head scene with a root inside the scalp (every strand
+    /// of the scene touches it, and a root inside holds its strand in the head): roots lie on the
+    /// surface or outside it, to 1e-9 m.
+    pub(super) fn roots_outside_scalp(
         &self,
-        h: &HeadSection,
-        scalp: &Ellipsoid,
-        region: &Region,
-    ) -> Result<usize, SceneError> {
+        head: &HeadScene,
+        group: &Strands,
+        s: &super::StrandSection,
+        at: &str,
+    ) -> Result<(), SceneError> {
+        for (k, (m, _)) in group.iter().enumerate() {
+            // No probe: at the ellipsoid's centre, inside.
+            let depth = head
+                .scalp
+                .probe(&m.root)
+                .map_or(f64::INFINITY, |p| -p.distance);
+            if depth > 1e-9 {
+                let r = m.root;
+                let why = format!(
+                    "root {k} of the group, ({}, {}, {}) m, lies {} m inside the scalp: a strand grows from the scalp's surface or outside it",
+                    Num(r.x),
+                    Num(r.y),
+                    Num(r.z),
+                    Num(depth)
+                );
+                let field = format!("{at}.root");
+                return Err(match &s.root {
+                    Some(span) => self.err(span, field, why),
+                    None => self.err(&s.length, field, why + " (root defaults to the origin)"),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// `guides`, or `density` times the region's `area` (m^2): exactly one of them, 1 to
+    /// [`MAX_GUIDES`] guides.
+    fn guide_count(&self, h: &HeadSection, area: f64) -> Result<usize, SceneError> {
         match (&h.guides, &h.density) {
             (Some(g), Some(_)) => {
                 Err(self.err(g, "head.guides", "give either guides or density, not both"))
@@ -362,7 +531,7 @@ impl Checker<'_> {
             }
             (None, Some(d)) => {
                 let rho = self.at_most(d, "head.density", true, MAX_DENSITY, " per cm^2", "a human scalp holds 150-300 hairs per cm^2, and a guide stands for at least one")?;
-                let area = region.area(scalp) * 1e4;
+                let area = area * 1e4;
                 let n = (rho * area).round();
                 if !(1.0..=MAX_GUIDES as f64).contains(&n) {
                     let why = format!("{} per cm^2 over the region's {area:.1} cm^2 gives {n} guides; it must give 1 to {MAX_GUIDES}", Num(rho));

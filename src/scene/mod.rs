@@ -605,6 +605,9 @@ impl Checker<'_> {
         for (i, s) in f.strands.iter().enumerate() {
             let at = format!("strand[{i}]");
             let group = self.strand_group(s, &at, gravity, nu)?;
+            if let Some(h) = &head {
+                self.roots_outside_scalp(h, &group, s, &at)?;
+            }
             if strands.len() + group.len() > MAX_STRANDS {
                 let why = format!(
                     "brings the scene to {} strands, more than the limit of {MAX_STRANDS}",

@@ -1,10 +1,12 @@
-//! `haptic-demo`: comb virtual Super-Helix hair and feel the hair type.
+//! `haptic-demo [SCENE.toml]`: comb virtual Super-Helix hair and feel the hair type.
 //!
-//! With a display: a 3D window driven by the device `--device` names (by default the Omega when
-//! its DHD library finds one, else the mouse).
-//! Without one, or with `--headless`: the scripted comb session over every hair type, with its
-//! table, force traces (CSV), plots and frames (PNG) in `--out`. `--record FILE` records a
-//! session, `--replay FILE` replays it and checks the forces sample for sample.
+//! With a display: a 3D window over the head of `SCENE.toml` (by default the head of
+//! `scenes/demo.toml`, built in; `--wisp` or `--strands N`: the row of strands instead),
+//! driven by the device `--device` names (by default the Omega when its DHD library finds
+//! one, else the mouse), with styling controls, hairstyle save and load, autosave and export.
+//! Without one, or with `--headless`: the scripted comb session over every hair type on the
+//! wisp, with its table, force traces (CSV), plots and frames (PNG) in `--out`. `--record
+//! FILE` records a session, `--replay FILE` replays it and checks the forces sample for sample.
 
 mod camera;
 mod device;
@@ -16,8 +18,11 @@ mod settings;
 mod window;
 
 use clap::Parser;
-use hairhandle::interaction::{os, ForceLaw, InteractionConfig, SimConfig, WispConfig, MAX_FIBRES};
+use hairhandle::interaction::{
+    os, ForceLaw, InteractionConfig, SimConfig, StyleFiles, WispConfig, MAX_FIBRES,
+};
 use hairhandle::model::{HairType, ModelKind};
+use hairhandle::scene::{HeadScene, Scene};
 use hairhandle::solver::SolverKind;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -28,12 +33,32 @@ use std::process::ExitCode;
     about = "Comb virtual Super-Helix hair with a haptic device (or the mouse) and feel the hair type"
 )]
 struct Cli {
+    /// Window: the scene whose head to comb (its `[head]` section; errors name the file, line
+    /// and field). Default: the built-in scenes/demo.toml (60 short guides).
+    #[arg(value_name = "SCENE.toml")]
+    scene: Option<PathBuf>,
+    /// Window: comb the row of strands (the wisp, `--strands`) instead of a head.
+    #[arg(long, conflicts_with = "scene")]
+    wisp: bool,
     /// Run the scripted comb session without a window (the default when there is no display).
+    /// It always combs the wisp (its table compares the hair types on the same strands).
     #[arg(long)]
     headless: bool,
-    /// Output folder of a headless run or a replay.
+    /// Output folder of a headless run or a replay; in the window, where the autosave, the
+    /// hairstyle file and the exports go (unless --style / --autosave say otherwise).
     #[arg(long, value_name = "DIR", default_value = "out/haptic-demo")]
     out: PathBuf,
+    /// Window: the hairstyle file key S saves to and key L loads from (default OUT/hairstyle.json).
+    #[arg(long, value_name = "FILE")]
+    style: Option<PathBuf>,
+    /// Window: the autosave, written before a load, a fix or a curliness change and when the
+    /// demo exits (default OUT/autosave.json; never the --style file).
+    #[arg(long, value_name = "FILE")]
+    autosave: Option<PathBuf>,
+    /// Window: also export the guides and render strands (OBJ, USD) to OUT when the demo exits,
+    /// as key X does.
+    #[arg(long)]
+    export_at_exit: bool,
     /// Hair types of the headless session, in order (comma-separated).
     #[arg(long, value_delimiter = ',', default_value = "H1,H2,GA1,GC3", value_parser = parse_hair)]
     hair: Vec<HairType>,
@@ -62,9 +87,9 @@ struct Cli {
     /// Window: quit at this session time (s).
     #[arg(long, value_name = "S", value_parser = parse_seconds)]
     seconds: Option<f64>,
-    /// Strands in the wisp.
-    #[arg(long, default_value_t = 7, value_parser = clap::value_parser!(u32).range(1..=200))]
-    strands: u32,
+    /// Strands in the wisp (default 7); in the window, implies --wisp.
+    #[arg(long, conflicts_with = "scene", value_parser = clap::value_parser!(u32).range(1..=200))]
+    strands: Option<u32>,
     /// Segments per strand (the generated equations cover every count).
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=50))]
     segments: u32,
@@ -117,6 +142,10 @@ fn parse_seconds(s: &str) -> Result<f64, String> {
     }
 }
 
+/// The options only the window uses.
+const WINDOW_ONLY: &str =
+    "SCENE.toml, --device, --screenshot, --frames, --seconds, --style, --autosave and --export-at-exit";
+
 fn has_display() -> bool {
     ["DISPLAY", "WAYLAND_DISPLAY"]
         .iter()
@@ -127,7 +156,7 @@ fn config(cli: &Cli) -> InteractionConfig {
     InteractionConfig {
         sim: SimConfig {
             wisp: WispConfig {
-                strands: cli.strands as usize,
+                strands: cli.strands.unwrap_or(7) as usize,
                 segments: cli.segments as usize,
                 fibres: cli.fibres,
                 model: cli.model,
@@ -140,6 +169,67 @@ fn config(cli: &Cli) -> InteractionConfig {
         },
         ..InteractionConfig::default()
     }
+}
+
+/// The built-in default head (scenes/demo.toml).
+const DEMO_SCENE: &str = include_str!("../../../scenes/demo.toml");
+
+/// The head the window combs: `SCENE.toml`'s, the built-in demo head, or none for the wisp.
+fn head_scene(cli: &Cli) -> Result<Option<HeadScene>, String> {
+    if cli.wisp || cli.strands.is_some() {
+        return Ok(None);
+    }
+    let scene = match &cli.scene {
+        Some(path) => Scene::load(path).map_err(|e| e.to_string())?,
+        None => {
+            Scene::parse(DEMO_SCENE, "scenes/demo.toml (built in)").map_err(|e| e.to_string())?
+        }
+    };
+    match scene.head {
+        Some(head) => Ok(Some(head)),
+        None => Err(format!(
+            "{}: no [head] section: haptic-demo combs a head (see scenes/head.toml), or the row              of strands with --wisp; `hairhandle simulate {0}` runs this scene's strands",
+            cli.scene
+                .as_deref()
+                .unwrap_or(std::path::Path::new("scenes/demo.toml"))
+                .display()
+        )),
+    }
+}
+
+/// The hairstyle files of a window session: `--style` and `--autosave` (or their defaults in
+/// `--out`), refused when they are the same file (the autosave would overwrite the user's).
+fn style_files(cli: &Cli) -> Result<StyleFiles, String> {
+    let files = StyleFiles {
+        file: cli
+            .style
+            .clone()
+            .unwrap_or_else(|| cli.out.join("hairstyle.json")),
+        autosave: cli
+            .autosave
+            .clone()
+            .unwrap_or_else(|| cli.out.join("autosave.json")),
+    };
+    let absolute = |p: &PathBuf| std::path::absolute(p).unwrap_or_else(|_| p.clone());
+    if absolute(&files.file) == absolute(&files.autosave) {
+        return Err(format!(
+            "--autosave {} is the hairstyle file (--style): the autosave would overwrite it",
+            files.autosave.display()
+        ));
+    }
+    for dir in [
+        Some(cli.out.as_path()),
+        files.file.parent(),
+        files.autosave.parent(),
+    ]
+    .into_iter()
+    .flatten()
+    .filter(|d| !d.as_os_str().is_empty())
+    {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create folder {}: {e}", dir.display()))?;
+    }
+    Ok(files)
 }
 
 fn headless(cli: &Cli, config: InteractionConfig) -> Result<(), String> {
@@ -173,22 +263,38 @@ fn run(cli: &Cli) -> Result<(), String> {
     let window_only = cli.screenshot.is_some()
         || cli.frames.is_some()
         || cli.seconds.is_some()
-        || cli.device != device::DeviceChoice::Auto;
+        || cli.device != device::DeviceChoice::Auto
+        || cli.scene.is_some()
+        || cli.style.is_some()
+        || cli.autosave.is_some()
+        || cli.export_at_exit;
     if !window_wanted {
         if window_only {
-            return Err("--device, --screenshot, --frames and --seconds need a window: a display (DISPLAY or WAYLAND_DISPLAY) and no --headless; without one, try xvfb-run -a".to_owned());
+            return Err(format!("{WINDOW_ONLY} need a window: a display (DISPLAY or WAYLAND_DISPLAY) and no --headless; without one, try xvfb-run -a"));
         }
         if !cli.headless {
-            println!("no display (DISPLAY and WAYLAND_DISPLAY are unset): running the scripted comb session headless");
+            println!("no display (DISPLAY and WAYLAND_DISPLAY are unset): running the scripted comb session headless (on the wisp)");
         }
         return headless(cli, config);
     }
+    let head = head_scene(cli)?;
+    if head.is_some() && cli.record.is_some() {
+        return Err("--record records the wisp's sessions only (a replay rebuilds the wisp from the schedule's settings): add --wisp".to_owned());
+    }
+    let files = style_files(cli)?;
+    let mut window_config = config.clone();
+    if let Some(h) = &head {
+        window_config.sim = window_config.sim.with_head(h);
+    }
+    window_config.sim.style_files = Some(files);
     let opts = window::Options {
-        config: config.clone(),
+        config: window_config,
         device: cli.device,
         sources: device::Sources::default(),
         render: cli.render.map(|n| n as usize),
-        head: None,
+        head: head.map(|h| (h.head.scalp, h.head.region)),
+        out: cli.out.clone(),
+        export_at_exit: cli.export_at_exit,
         record: cli.record.clone(),
         screenshot: cli.screenshot.clone(),
         frames: cli.frames,
@@ -199,11 +305,9 @@ fn run(cli: &Cli) -> Result<(), String> {
         Err(window::WindowError::Failed(e)) => Err(e),
         Err(window::WindowError::NoWindow(why)) => {
             if window_only {
-                return Err(format!(
-                    "no window ({why}): --device, --screenshot, --frames and --seconds need one"
-                ));
+                return Err(format!("no window ({why}): {WINDOW_ONLY} need one"));
             }
-            println!("no window ({why}): running the scripted comb session headless");
+            println!("no window ({why}): running the scripted comb session headless (on the wisp)");
             headless(cli, config)
         }
     }

@@ -3,6 +3,12 @@
 //! as ribbons), the brush, its contacts and the force arrow, the scalp when the hair is a
 //! head's, and a panel with the device, hair type, controls, rates, the force and the window's
 //! own frame time. The device is chosen with `--device` ([`crate::device`]).
+//!
+//! Styling: keys `-`/`=` step the curliness and `[`/`]` the combing ease (mapped by the
+//! simulation loop, see [`StyleControls`]); S saves the hairstyle, L loads it, X exports the
+//! guides and render strands (OBJ polylines and USD basis curves) to `--out`. The simulation
+//! loop autosaves before a load, a fix or a curliness change and when the session ends; the
+//! outcome of each operation is shown in the panel and printed (failures on stderr).
 
 use crate::camera::OrbitCamera;
 use crate::device::{self, DeviceChoice, Opened, Sources};
@@ -10,16 +16,17 @@ use crate::draw3d::{self, ellipsoid_mesh, hair_ribbons, tube};
 use crate::hair_view::{HairView, Roots};
 use crate::headless::save_recording;
 use crate::raster::hair_color;
+use hairhandle::export::write_curves;
 use hairhandle::haptics::{closest_points_segments, Brush, Capsule, DETACH_BUTTON};
 use hairhandle::head::{Ellipsoid, Region};
 use hairhandle::interaction::{
-    os, ForceLaw, HapticView, Interaction, InteractionConfig, PointerSample, Publisher,
-    SessionClock, StrandFrame, ToolMapping,
+    curl_factor, ease_factor, os, ForceLaw, HapticView, Interaction, InteractionConfig,
+    PointerSample, Publisher, SessionClock, StrandFrame, StyleControls, ToolMapping,
 };
 use hairhandle::model::HairType;
 use macroquad::prelude::*;
-use nalgebra::Point3;
-use std::path::PathBuf;
+use nalgebra::{Point3, Vector3};
+use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
@@ -35,6 +42,10 @@ pub struct Options {
     pub render: Option<usize>,
     /// The head the guides grow on; `None` for the wisp.
     pub head: Option<(Ellipsoid, Region)>,
+    /// Where key X (and `export_at_exit`) writes the exports.
+    pub out: PathBuf,
+    /// Export when the session ends, as key X does.
+    pub export_at_exit: bool,
     /// Record the session to this file.
     pub record: Option<PathBuf>,
     /// Save a screenshot here when the window quits by `frames` or `seconds`.
@@ -74,6 +85,8 @@ const ARROW_MAX: f64 = 0.12;
 /// A tooth touches a strand when their axes are this much closer than the tooth radius (m):
 /// a hair's radius, 45 um.
 const TOUCH: f64 = 45e-6;
+/// Width of the exported curves (m): a hair fibre's, about 70 um (USD `widths`).
+const FIBRE_WIDTH: f64 = 70e-6;
 
 fn color(c: plotters::style::RGBColor) -> Color {
     Color::from_rgba(c.0, c.1, c.2, 255)
@@ -152,6 +165,11 @@ pub fn run(opts: Options) -> Result<(), WindowError> {
         camera: None,
         comb_offset: 0.0,
         timing: Timing::default(),
+        out: opts.out,
+        export_at_exit: opts.export_at_exit,
+        style: StyleControls::default(),
+        seen_note: 0,
+        message: None,
     };
     let ran = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         macroquad::Window::from_config(conf, async move {
@@ -186,6 +204,15 @@ struct Ui {
     /// The comb plane's shift (m along the view) from the target (keys Q and E).
     comb_offset: f64,
     timing: Timing,
+    /// Folder of the exports.
+    out: PathBuf,
+    export_at_exit: bool,
+    /// The styling steps asked for (keys).
+    style: StyleControls,
+    /// The last [`StrandFrame::style_note`] shown.
+    seen_note: u64,
+    /// The last styling or export message, and whether it is a failure.
+    message: Option<(bool, String)>,
 }
 
 /// The window's own cost, per frame (s): the whole frame (what the user sees as the rate),
@@ -299,7 +326,11 @@ impl Ui {
                 break Ok(());
             }
             let session = interaction.clock();
-            keys(interaction);
+            if keys(interaction, &mut self.style) {
+                let frame = interaction.frame().clone();
+                let r = self.export(&frame);
+                self.tell(r);
+            }
             self.input(&mut pointer);
             let started = Instant::now();
             self.draw(&mut rates);
@@ -391,6 +422,15 @@ impl Ui {
             return Ok(());
         };
         let report = interaction.stop().map_err(|e| e.to_string())?;
+        match &report.sim.autosave {
+            Some(Ok(path)) => println!("hairstyle autosaved: {}", path.display()),
+            Some(Err(e)) => eprintln!("haptic-demo: error: {e}"),
+            None => {}
+        }
+        if self.export_at_exit {
+            let r = self.export(&report.sim.frame);
+            self.tell(r);
+        }
         let j = report.haptic.period.jitter();
         println!(
             "session: {:.1} s, haptic {:.0} Hz (period error median {:.0} us, p99 {:.0} us, max {:.0} us), simulation {:.0} frames/s, real-time factor {:.2}",
@@ -412,6 +452,63 @@ impl Ui {
         Ok(())
     }
 
+    /// Writes the guides of `frame` and their render strands as `guides.obj`/`.usda` and
+    /// `render.obj`/`.usda` in the export folder; returns what was written.
+    fn export(&mut self, frame: &StrandFrame) -> Result<String, String> {
+        let guides: Vec<Vec<Vector3<f64>>> = frame
+            .strands
+            .iter()
+            .map(|s| s.points.iter().map(|p| p.coords).collect())
+            .collect();
+        self.hair.update(&frame.strands);
+        let r = &self.hair.strands;
+        let render: Vec<Vec<Vector3<f64>>> = match r.samples {
+            0 => Vec::new(),
+            n => r
+                .points
+                .chunks(n)
+                .map(|c| c.iter().map(|p| p.coords).collect())
+                .collect(),
+        };
+        let dir: &Path = &self.out;
+        let mut written = write_curves(dir, "guides", &guides, FIBRE_WIDTH)
+            .map_err(|e| format!("export: {e}"))?
+            .to_vec();
+        if !render.is_empty() {
+            written.extend(
+                write_curves(dir, "render", &render, FIBRE_WIDTH)
+                    .map_err(|e| format!("export: {e}"))?,
+            );
+        }
+        let names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
+        Ok(format!(
+            "exported {} guides, {} render strands: {}",
+            guides.len(),
+            render.len(),
+            names.join(", ")
+        ))
+    }
+
+    /// The autosave's file name, for the panel.
+    fn autosave_name(&self) -> String {
+        match &self.config.sim.style_files {
+            Some(f) => f.autosave.display().to_string(),
+            None => "off".to_owned(),
+        }
+    }
+
+    /// Shows `r` in the panel and prints it (a failure on stderr).
+    fn tell(&mut self, r: Result<String, String>) {
+        match &r {
+            Ok(m) => println!("{m}"),
+            Err(e) => eprintln!("haptic-demo: error: {e}"),
+        }
+        self.message = Some(match r {
+            Ok(m) => (false, m),
+            Err(e) => (true, e),
+        });
+    }
+
     fn draw(&mut self, rates: &mut Rates) {
         let Some(interaction) = self.interaction.as_mut() else {
             return;
@@ -419,6 +516,15 @@ impl Ui {
         let view = interaction.view().clone();
         let frame = interaction.frame().clone();
         let wall = interaction.clock().now();
+        if let Some(n) = frame.style_note.as_ref().filter(|n| n.seq > self.seen_note) {
+            self.seen_note = n.seq;
+            let r = if n.failed {
+                Err(n.message.clone())
+            } else {
+                Ok(n.message.clone())
+            };
+            self.tell(r);
+        }
         rates.update(wall, &frame.counters);
         if self.camera.is_none() {
             if let Some(c) = HairView::centre(&frame.strands) {
@@ -604,7 +710,7 @@ impl Ui {
             ),
             format!(
                 "  wisp scale {:.0} fibres/strand, law: {}",
-                self.config.sim.wisp.fibres,
+                self.config.sim.wisp.fibres * ease_factor(frame.style.ease),
                 match self.config.sim.law {
                     ForceLaw::Paper => "paper",
                     ForceLaw::Contact => "contact",
@@ -658,6 +764,16 @@ impl Ui {
                 Some(r) => format!("style: {} fixed, {} unstable", r.fixed, r.refused.len()),
             },
             format!(
+                "  curliness {:+} (rest x{:.2}), combing ease {:+}",
+                frame.style.curl,
+                curl_factor(frame.style.curl),
+                frame.style.ease
+            ),
+            format!(
+                "  (friction and wisp scale x{})",
+                ease_factor(frame.style.ease)
+            ),
+            format!(
                 "window: frame {:.1} ms (draw {:.1}, render {:.1})",
                 ms(&self.timing.frame),
                 ms(&self.timing.draw),
@@ -671,6 +787,9 @@ impl Ui {
                 self.comb_offset * 1e3
             ),
             "  R reset, F fix hairstyle, Esc quit".to_owned(),
+            "  - = curliness, [ ] combing ease,".to_owned(),
+            "  S save, L load, X export (OBJ, USD)".to_owned(),
+            format!("autosave: {}", self.autosave_name()),
         ];
         let mut y = 26.0;
         for line in &lines {
@@ -679,6 +798,17 @@ impl Ui {
         }
         if let Some(problem) = &self.hair.problem {
             draw_text(problem, VIEW_W + 12.0, y + 10.0, 16.0, ORANGE);
+            y += 20.0;
+        }
+        if let Some((failed, m)) = &self.message {
+            // Wrapped to the panel's width (about 45 characters of 15 px text).
+            let colour = if *failed { ORANGE } else { GREEN };
+            let chars: Vec<char> = m.chars().collect();
+            for line in chars.chunks(45).take(6) {
+                let line: String = line.iter().collect();
+                draw_text(&line, VIEW_W + 10.0, y + 10.0, 15.0, colour);
+                y += 17.0;
+            }
         }
     }
 }
@@ -705,9 +835,28 @@ fn arrow_of(view: &HapticView) -> Option<(Point3<f64>, Point3<f64>)> {
     Some((from, from + d))
 }
 
-/// Hair type keys and the demo's requests.
-fn keys(interaction: &Interaction) {
+/// Hair type keys and the demo's requests (the styling steps kept in `style`); returns
+/// whether an export was asked for (key X).
+fn keys(interaction: &Interaction, style: &mut StyleControls) -> bool {
     let controls = interaction.controls();
+    let steps = [
+        (KeyCode::Minus, -1, 0),
+        (KeyCode::Equal, 1, 0),
+        (KeyCode::LeftBracket, 0, -1),
+        (KeyCode::RightBracket, 0, 1),
+    ];
+    for (k, curl, ease) in steps {
+        if is_key_pressed(k) {
+            style.curl = controls.set_curl(style.curl.saturating_add(curl));
+            style.ease = controls.set_ease(style.ease.saturating_add(ease));
+        }
+    }
+    if is_key_pressed(KeyCode::S) {
+        controls.request_save();
+    }
+    if is_key_pressed(KeyCode::L) {
+        controls.request_load();
+    }
     let keys = [
         (KeyCode::Key1, HairType::H1),
         (KeyCode::Key2, HairType::H2),
@@ -728,6 +877,7 @@ fn keys(interaction: &Interaction) {
     if is_key_pressed(KeyCode::F) {
         controls.request_fix();
     }
+    is_key_pressed(KeyCode::X)
 }
 
 /// Points of guide segments within a tooth's radius (plus a hair's) of its axis.
