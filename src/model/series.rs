@@ -36,27 +36,45 @@ fn terms_for(z: f64) -> usize {
         z if z < 1e-4 => 5,
         z if z < 1e-2 => 7,
         z if z < 0.3 => 10,
-        _ => 14,
+        _ => MAX_TERMS,
     }
 }
 
-/// `sum_{n<terms} (-z)^n / (2n + offset)!` by Horner's rule.
+/// Most terms [`terms_for`] asks for.
+const MAX_TERMS: usize = 14;
+
+/// `(-1)^n / (2n + offset)!` for `offset = 1, 2, 3` (rows) and `n < MAX_TERMS`, evaluated at
+/// compile time by the same divisions a run-time loop would do (IEEE arithmetic, so the
+/// values are bit for bit those of `1 / 1 / 2 / ... / (2n + offset)`). A table because these
+/// functions sit in every centreline point: summing the factorials per call cost half the
+/// time of a head's simulation.
+const COEFFICIENTS: [[f64; MAX_TERMS]; 3] = {
+    let mut table = [[0.0; MAX_TERMS]; 3];
+    let mut row = 0;
+    while row < 3 {
+        let mut n = 0;
+        while n < MAX_TERMS {
+            let mut c = 1.0;
+            let mut k = 1;
+            while k <= 2 * n + row + 1 {
+                c /= k as f64;
+                k += 1;
+            }
+            table[row][n] = if n % 2 == 1 { -c } else { c };
+            n += 1;
+        }
+        row += 1;
+    }
+    table
+};
+
+/// `sum_{n<terms} (-z)^n / (2n + offset)!` by Horner's rule (`offset` 1 to 3, `terms` at most
+/// [`MAX_TERMS`]).
 fn series<S: Real>(z: S, offset: u32, terms: usize) -> S {
-    // Coefficient ratio c_{n}/c_{n-1} = -1/((2n+offset-1)(2n+offset)); start from the last term.
-    let coef = |n: usize| -> f64 {
-        let mut c = 1.0;
-        for k in 1..=(2 * n as u32 + offset) {
-            c /= k as f64;
-        }
-        if n % 2 == 1 {
-            -c
-        } else {
-            c
-        }
-    };
-    let mut acc = S::cst(coef(terms - 1));
-    for n in (0..terms - 1).rev() {
-        acc = acc * z + S::cst(coef(n));
+    let coef = &COEFFICIENTS[offset as usize - 1][..terms];
+    let mut acc = S::cst(coef[terms - 1]);
+    for &c in coef[..terms - 1].iter().rev() {
+        acc = acc * z + S::cst(c);
     }
     acc
 }
@@ -65,6 +83,27 @@ fn series<S: Real>(z: S, offset: u32, terms: usize) -> S {
 mod tests {
     use super::*;
     use crate::model::scalar::Dual;
+
+    // Reference: the coefficients as a run-time loop divides them out, compared bit for bit
+    // (the table must not change any result of the model).
+    #[test]
+    fn table_is_the_factorial_loop() {
+        for offset in 1..=3u32 {
+            for n in 0..MAX_TERMS {
+                let mut c = 1.0;
+                for k in 1..=(2 * n as u32 + offset) {
+                    c /= k as f64;
+                }
+                let expected = if n % 2 == 1 { -c } else { c };
+                let got = COEFFICIENTS[offset as usize - 1][n];
+                assert_eq!(
+                    got.to_bits(),
+                    expected.to_bits(),
+                    "offset {offset}, term {n}"
+                );
+            }
+        }
+    }
 
     // Reference: the two branches are the same analytic function, so they must agree at the
     // switch to a few ulps, values and derivatives alike (cancellation bound 6 eps / z).
