@@ -6,7 +6,7 @@
 mod common;
 
 use hairhandle::dynamics::StrandDynamics;
-use hairhandle::head::Ellipsoid;
+use hairhandle::head::{Ellipsoid, Scalp, ScalpMesh};
 use hairhandle::integrate::{Integrator, Settings, Tolerances};
 use hairhandle::loads::{ContactParams, ScalpContact};
 use hairhandle::model::kinematics::{centreline, point_jacobian, polyline};
@@ -14,6 +14,7 @@ use hairhandle::model::{HairType, StrandModel};
 use hairhandle::solver::{solver_for_needs, SolverKind};
 use hairhandle::statics::equilibrium_under_load;
 use nalgebra::{Matrix3, Vector3};
+use std::sync::Arc;
 
 fn generated(model: &StrandModel) -> Box<dyn StrandDynamics> {
     solver_for_needs(model, SolverKind::Generated, false).expect("a compiled kernel set")
@@ -382,4 +383,86 @@ fn a_strand_thrown_at_the_head_ends_outside_it() {
         deepest < 0.1 * params.strand_radius + 1e-7,
         "{deepest:.3e} m"
     );
+}
+
+/// The contact skips the samples of a segment that `Scalp::clear_of_curve` declares clear of
+/// the scalp; that must never drop a point within the margin. Reference: the scalp's own
+/// distance on 400 points of each segment of guides bent at random (on the default ellipsoid
+/// and on its icosphere mesh), so that some segments dive into the head and some hang away.
+#[test]
+fn the_segment_cull_never_skips_a_point_near_the_scalp() {
+    let head = Ellipsoid::head();
+    let surfaces = [
+        Scalp::from(head),
+        Scalp::from(Arc::new(ScalpMesh::icosphere(&head, 3))),
+    ];
+    let spec = hairhandle::head::GuideSpec {
+        count: 40,
+        length: (0.05, 0.15),
+        segments: 10,
+        hair: HairType::GA1,
+        style: hairhandle::head::Style::Straight,
+        tilt: 1.0,
+    };
+    let models = hairhandle::head::grow(&head, &Default::default(), &spec).unwrap();
+    // A deterministic LCG for the bends, +-60 1/m on every coordinate.
+    let mut seed = 7u64;
+    let mut next = move || {
+        seed = seed
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for scalp in &surfaces {
+        let (mut clear, mut total) = (0, 0);
+        for model in &models {
+            let q: Vec<f64> = model.rest.iter().map(|k| k + 60.0 * next()).collect();
+            let mut start = 0.0;
+            for (k, &l) in model.lengths.iter().enumerate() {
+                let (a, _) = centreline(model, &q, start);
+                let (b, _) = centreline(model, &q, start + l);
+                for margin in [1e-5, 1e-4, 1e-3] {
+                    total += 1;
+                    if !scalp.clear_of_curve(&a, &b, l, margin) {
+                        continue;
+                    }
+                    clear += 1;
+                    let nearest = (0..=400)
+                        .map(|i| centreline(model, &q, start + l * i as f64 / 400.0).0)
+                        .filter_map(|p| scalp.distance(&p))
+                        .fold(f64::INFINITY, f64::min);
+                    assert!(
+                        nearest >= margin,
+                        "segment {k} declared clear by {margin} m comes within {nearest:.3e} m"
+                    );
+                }
+                start += l;
+            }
+        }
+        // Not vacuous: the cull fires, and not everywhere. Measured 1,000 and 994 of 1,200.
+        assert!(
+            clear > total / 4 && clear < total,
+            "{clear} of {total} clear"
+        );
+        println!("segment cull: {clear} of {total} (segment, margin) pairs clear");
+    }
+}
+
+/// `Scalp::distance` is the probe's distance bit for bit (the contact's candidates are chosen
+/// by the one and evaluated by the other).
+#[test]
+fn the_distance_alone_is_the_probes() {
+    let head = Ellipsoid::head();
+    let surfaces = [
+        Scalp::from(head),
+        Scalp::from(Arc::new(ScalpMesh::icosphere(&head, 2))),
+    ];
+    for scalp in &surfaces {
+        for i in 0..500 {
+            let t = i as f64;
+            let p = Vector3::new((t * 0.37).sin(), (t * 0.73).cos(), (t * 1.3).sin()) * 0.15;
+            let probe = scalp.probe(&p).map(|p| p.distance.to_bits());
+            assert_eq!(scalp.distance(&p).map(f64::to_bits), probe, "at {p:?}");
+        }
+    }
 }

@@ -69,6 +69,16 @@ impl Ellipsoid {
     }
 }
 
+/// A point in the ellipsoid's unit-sphere coordinates: `|u|`, `u / |u|`, `1 / a_i`, the
+/// level's gradient `grad F` and its norm.
+struct Scaled {
+    len: f64,
+    hat: Vector3<f64>,
+    inv: Vector3<f64>,
+    grad: Vector3<f64>,
+    g_norm: f64,
+}
+
 /// The distance estimate of [`Ellipsoid::probe`] at one point, with the derivatives a contact
 /// Jacobian needs (all in the world frame).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -94,9 +104,15 @@ impl Ellipsoid {
         hi / (lo * lo)
     }
 
-    /// The distance estimate at `p` and its derivatives; `None` within 1e-9 of the centre (in
-    /// units of the radii), where the level's gradient vanishes.
-    pub fn probe(&self, p: &Vector3<f64>) -> Option<SurfaceProbe> {
+    /// The distance estimate of [`probe`](Self::probe) alone (bit for bit its `distance`),
+    /// without the derivatives; `None` where `probe` gives none.
+    pub fn distance(&self, p: &Vector3<f64>) -> Option<f64> {
+        self.scaled(p).map(|l| (l.len - 1.0) / l.g_norm)
+    }
+
+    /// The point scaled to the unit sphere and the level's gradient there; `None` within 1e-9
+    /// of the centre.
+    fn scaled(&self, p: &Vector3<f64>) -> Option<Scaled> {
         let u = self.unit(p);
         let len = u.norm();
         if len.is_nan() || len <= 1e-9 {
@@ -105,7 +121,41 @@ impl Ellipsoid {
         let inv = self.radii.map(|a| 1.0 / a);
         let hat = u / len;
         let grad = hat.component_mul(&inv);
-        let g_norm = grad.norm();
+        Some(Scaled {
+            len,
+            hat,
+            inv,
+            grad,
+            g_norm: grad.norm(),
+        })
+    }
+
+    /// Whether every point of any curve of arclength `length` (m) from `a` to `b` has a
+    /// distance estimate of at least `margin` (m, > 0). The level `F` is Lipschitz with
+    /// constant `1 / a_min` and `|grad F| <= 1 / a_min`, so where `F >= 0` the estimate
+    /// `F / |grad F|` is at least `a_min F`, and along the curve `F >= (F(a) + F(b)) / 2 -
+    /// length / (2 a_min)`.
+    pub fn clear_of_curve(
+        &self,
+        a: &Vector3<f64>,
+        b: &Vector3<f64>,
+        length: f64,
+        margin: f64,
+    ) -> bool {
+        let lo = self.radii.min();
+        lo * (self.level(a) + self.level(b)) - length >= 2.0 * margin
+    }
+
+    /// The distance estimate at `p` and its derivatives; `None` within 1e-9 of the centre (in
+    /// units of the radii), where the level's gradient vanishes.
+    pub fn probe(&self, p: &Vector3<f64>) -> Option<SurfaceProbe> {
+        let Scaled {
+            len,
+            hat,
+            inv,
+            grad,
+            g_norm,
+        } = self.scaled(p)?;
         let normal = grad / g_norm;
         // Hessian of F: D^-1 (I - hat hat^T) D^-1 / |u|.
         let d = Matrix3::from_diagonal(&inv);
@@ -159,6 +209,35 @@ impl Scalp {
         match self {
             Scalp::Ellipsoid(e) => e.probe(p),
             Scalp::Mesh(m) => m.probe(p),
+        }
+    }
+
+    /// The signed distance alone, bit for bit the `distance` of [`probe`](Self::probe).
+    pub fn distance(&self, p: &Vector3<f64>) -> Option<f64> {
+        match self {
+            Scalp::Ellipsoid(e) => e.distance(p),
+            Scalp::Mesh(m) => m.probe(p).map(|probe| probe.distance),
+        }
+    }
+
+    /// Whether no point of any curve of arclength `length` (m) from `a` to `b` comes closer
+    /// than `margin` (m, > 0) to the surface by [`distance`](Self::distance): a cheap test
+    /// that lets a contact skip the samples of a segment far from the scalp
+    /// ([`Ellipsoid::clear_of_curve`]; on a mesh the signed Euclidean distance is Lipschitz
+    /// with constant 1, so the curve stays at least `(d(a) + d(b) - length) / 2` away).
+    pub fn clear_of_curve(
+        &self,
+        a: &Vector3<f64>,
+        b: &Vector3<f64>,
+        length: f64,
+        margin: f64,
+    ) -> bool {
+        match self {
+            Scalp::Ellipsoid(e) => e.clear_of_curve(a, b, length, margin),
+            Scalp::Mesh(m) => match (m.probe(a), m.probe(b)) {
+                (Some(pa), Some(pb)) => pa.distance + pb.distance - length >= 2.0 * margin,
+                _ => false,
+            },
         }
     }
 

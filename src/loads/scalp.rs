@@ -182,16 +182,28 @@ impl ScalpContact {
         let (q, v) = y.split_at(dofs);
         let radius = self.params.strand_radius;
         // Candidates from the O(1)-per-point centreline (it borrows the model), with a margin
-        // of 1e-3 r for rounding between it and the solver's own kinematics.
+        // of 1e-3 r for rounding between it and the solver's own kinematics; the samples of a
+        // segment that provably clears the scalp by that margin are not looked at (the cull
+        // drops only samples the distance test would drop).
         let candidates: Vec<f64> = {
-            let line = Centreline::new(dynamics.model(), q);
+            let model = dynamics.model();
+            let line = Centreline::new(model, q);
+            let margin = radius * 1.001;
+            let clear: Vec<bool> = (0..model.segments())
+                .map(|k| {
+                    let (a, b) = (line.vertex(k), line.vertex(k + 1));
+                    self.scalp.clear_of_curve(&a, &b, model.lengths[k], margin)
+                })
+                .collect();
             self.samples
                 .iter()
                 .copied()
                 .filter(|&s| {
-                    self.scalp
-                        .probe(&line.at(s).0)
-                        .is_some_and(|p| p.distance < radius * 1.001)
+                    !clear[line.segment_of(s)]
+                        && self
+                            .scalp
+                            .distance(&line.at(s).0)
+                            .is_some_and(|d| d < margin)
                 })
                 .collect()
         };

@@ -333,11 +333,22 @@ impl<'a> Centreline<'a> {
         self.starts[self.starts.len() - 1]
     }
 
+    /// The segment holding arclength `s` (m): a segment start belongs to that segment, as in
+    /// [`StrandModel::locate`].
+    pub fn segment_of(&self, s: f64) -> usize {
+        let n = self.model.segments();
+        self.starts[1..n].partition_point(|&x| x <= s)
+    }
+
+    /// The start of segment `k` (m), or the tip for `k = N`.
+    pub fn vertex(&self, k: usize) -> Vector3<f64> {
+        Vector3::from(self.placements[k].point.values())
+    }
+
     /// Point (m) and unit tangent `n0` at arclength `s` (m, clamped to `[0, L]`); a segment
     /// start belongs to that segment, as in [`StrandModel::locate`].
     pub fn at(&self, s: f64) -> (Vector3<f64>, Vector3<f64>) {
-        let n = self.model.segments();
-        let seg = self.starts[1..n].partition_point(|&x| x <= s);
+        let seg = self.segment_of(s);
         let u = (s - self.starts[seg]).clamp(0.0, self.model.lengths[seg]);
         self.in_segment(seg, u)
     }
