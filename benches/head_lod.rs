@@ -7,7 +7,7 @@
 //! `cargo bench --bench head_lod` (guides `HAIRHANDLE_HEAD_GUIDES=50,100,300,1000`, laws
 //! `HAIRHANDLE_HEAD_LAWS=paper,contact`, stroke length `HAIRHANDLE_HEAD_SECONDS=1`, contact
 //! between the guides `HAIRHANDLE_HEAD_PAIRS=on` (`on,off` for both, as a head from a scene
-//! has it on); the full
+//! has it on), which strands are simulated `HAIRHANDLE_HEAD_SIMULATED=lod,all`; the full
 //! run of 1000 guides with everything simulated takes minutes). The loop is driven frame by
 //! frame in 2 ms frames as the haptic clock would, without the haptic thread, so the figures
 //! are the simulation's own capacity; `haptic_loop` measures the 1 kHz thread beside it.
@@ -87,6 +87,7 @@ struct Outcome {
     awake_mean: f64,
     awake_peak: usize,
     steps: u64,
+    critical: u64,
     failures: u64,
     touched: usize,
     pairs_peak: usize,
@@ -165,6 +166,7 @@ fn run(n: usize, law: ForceLaw, everything: bool, pairs: bool, seconds: f64) -> 
         awake_mean: awake_sum as f64 / frames.max(1) as f64,
         awake_peak,
         steps: f.counters.ida_steps,
+        critical: f.counters.critical_steps,
         failures: f.failures,
         touched,
         pairs_peak,
@@ -194,6 +196,14 @@ fn main() {
             _ => None,
         })
         .collect();
+    let simulated: Vec<bool> = env_list("HAIRHANDLE_HEAD_SIMULATED", "lod,all")
+        .iter()
+        .filter_map(|s| match s.as_str() {
+            "lod" => Some(false),
+            "all" => Some(true),
+            _ => None,
+        })
+        .collect();
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!(
         "\n== head: {seconds} s comb stroke over the crown, 2 ms frames, {} threads, load average {} ==",
@@ -201,15 +211,18 @@ fn main() {
         load.split_whitespace().take(3).collect::<Vec<_>>().join(" ")
     );
     println!(
-        "| guides | law | strand contact | strands simulated | set-up (s) | real-time factor | awake mean / peak | IDA steps | frames in contact | chord pairs (peak) | frames without neighbours | failures |"
+        "| guides | law | strand contact | strands simulated | set-up (s) | real-time factor | awake mean / peak | IDA steps | critical steps | frames in contact | chord pairs (peak) | frames without neighbours | failures |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for &n in &guides {
         for &law in &laws {
-            for (&p, everything) in pairs.iter().flat_map(|p| [(p, false), (p, true)]) {
+            let runs = pairs
+                .iter()
+                .flat_map(|p| simulated.iter().map(move |&everything| (p, everything)));
+            for (&p, everything) in runs {
                 let o = run(n, law, everything, p, seconds);
                 println!(
-                    "| {n} | {} | {} | {} | {:.1} | {:.3} | {:.1} / {} | {} | {} | {} | {} | {} |",
+                    "| {n} | {} | {} | {} | {:.1} | {:.3} | {:.1} / {} | {} | {} | {} | {} | {} | {} |",
                     law.name(),
                     if p { "on" } else { "off" },
                     if everything {
@@ -222,6 +235,7 @@ fn main() {
                     o.awake_mean,
                     o.awake_peak,
                     o.steps,
+                    o.critical,
                     o.touched,
                     o.pairs_peak,
                     o.fallbacks,

@@ -293,6 +293,10 @@ pub struct SimCounters {
     pub ida_residuals: u64,
     /// Jacobian evaluations (each one dense LU factorisation), summed over strands.
     pub ida_jacobians: u64,
+    /// IDA steps of the strand that took the most in each frame, summed over frames: the
+    /// frames' critical path, since the strands of a frame are integrated in parallel (equal
+    /// to `ida_steps` when one strand does all the work).
+    pub critical_steps: u64,
     /// Time (s) the loop dropped because it fell behind: commands more than a
     /// [`max_frame`](super::SimConfig::max_frame) ahead were integrated over `max_frame` only.
     pub slipped: f64,

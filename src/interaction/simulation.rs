@@ -1006,6 +1006,7 @@ impl SimLoop {
     fn count_work(&mut self, t1: f64, stamp: &mut dyn FnMut() -> f64) -> bool {
         let mut failed = false;
         let mut failures = Vec::new();
+        let mut critical = 0;
         for (i, s) in self.strands.iter().enumerate() {
             let st = match s.counters() {
                 Ok(st) => st,
@@ -1023,8 +1024,10 @@ impl SimLoop {
             c.ida_steps += d[0];
             c.ida_residuals += d[1];
             c.ida_jacobians += d[2];
+            critical = critical.max(d[0]);
             *seen = now;
         }
+        self.frame.counters.critical_steps += critical;
         for (i, message) in failures {
             failed = true;
             self.fail(i, t1, message, stamp);
