@@ -1,19 +1,24 @@
 //! Haptic loop benchmark (a report, not a criterion bench): the 1 kHz loop's period and jitter
 //! over a real-time session with the default wisp under full simulation load, the simulation's
-//! real-time factor, and the real-time factor of a 100 strands x 10 segments wisp on one core.
+//! real-time factor, and the real-time factor of a 100 strands x 10 segments wisp on one core;
+//! then the same loop beside a head of guides combed over the crown (the simulation far behind
+//! real time there: what the haptic thread keeps under that load).
 //!
-//! `cargo bench --bench haptic_loop -- [SECONDS]` (default 60; `HAIRHANDLE_BENCH_SECONDS` too).
+//! `cargo bench --bench haptic_loop -- [SECONDS]` (default 60; `HAIRHANDLE_BENCH_SECONDS` too);
+//! the head's guides `HAIRHANDLE_BENCH_HEAD=300` (0: no head session;
+//! `HAIRHANDLE_BENCH_HEAD_ONLY=1`: the head session alone).
 //! The numbers go to `docs/haptics-benchmark.md` by hand, with the machine they came from.
 
 use hairhandle::dynamics::StrandDynamics;
-use hairhandle::haptics::{Clock, VirtualDevice};
+use hairhandle::haptics::{Clock, StrokeScript, VirtualDevice, Waypoint};
+use hairhandle::head::{Ellipsoid, GuideSpec, Head, Region, Style};
 use hairhandle::interaction::{
     comb_session, settle, Interaction, InteractionConfig, Lockstep, Pacer, PeriodStats,
-    SessionClock, StrokeSpeeds, WispConfig,
+    SessionClock, StrokeSpeeds, ToolMapping, WispConfig,
 };
-use hairhandle::model::HairType;
+use hairhandle::model::{HairType, ModelKind};
 use hairhandle::solver::SolverKind;
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, Point3, UnitQuaternion, Vector3};
 use std::time::Instant;
 
 fn seconds() -> f64 {
@@ -42,6 +47,80 @@ fn realtime(seconds: f64) {
         &format!("{seconds:.0} s, default wisp (7 x 10), scripted comb strokes"),
         &r,
         in_contact,
+    );
+}
+
+/// Height (m) of the teeth's tips over the top of the scalp in the head session.
+const TIP_ABOVE_SCALP: f64 = 0.001;
+
+/// The 1 kHz loop for `seconds` beside a head of `guides` wavy GA1 guides (12 to 20 cm, 10
+/// segments, 300 fibres each, settled on the scalp, level of detail and contact between guides
+/// on, as a head from a scene), the virtual device combing from the forehead over the crown
+/// and back at 0.1 m/s with the teeth's tips [`TIP_ABOVE_SCALP`] over the scalp's top, in the hair
+/// lying there (the 15 mm teeth catch what stands off the scalp).
+fn head_session(guides: usize, seconds: f64) {
+    let head = Head {
+        scalp: Ellipsoid::head(),
+        region: Region::default(),
+        spec: GuideSpec {
+            count: guides,
+            length: (0.12, 0.2),
+            segments: 10,
+            hair: HairType::GA1,
+            style: Style::Wavy {
+                amplitude: 30.0,
+                wavelength: 0.05,
+            },
+            tilt: 60f64.to_radians(),
+        },
+        model: ModelKind::SuperHelix2,
+    };
+    let mut config = InteractionConfig {
+        duration: Some(seconds),
+        ..InteractionConfig::default()
+    };
+    config.sim.hair = HairType::GA1;
+    config.sim.wisp.fibres = 300.0;
+    config.sim.head = Some(head);
+    config.sim.lod.everything = false;
+    config.sim.strand_contact = true;
+    // Device axes as the world's; its origin over the crown; the teeth pointing down (-z).
+    let top = Ellipsoid::head().radii.z + TIP_ABOVE_SCALP + 0.015;
+    config.haptic.mapping = ToolMapping {
+        offset: Vector3::new(0.0, 0.0, top),
+        axes: UnitQuaternion::identity(),
+        brush: UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2),
+    };
+    let waypoint = |x: f64, pause: f64| Waypoint {
+        position: Point3::new(x, 0.0, 0.0),
+        speed: 0.1,
+        pause,
+    };
+    let strokes = (seconds / 2.2).ceil().max(1.0) as usize;
+    let waypoints: Vec<Waypoint> = std::iter::once(waypoint(0.05, 0.1))
+        .chain((0..strokes).flat_map(|_| [waypoint(-0.05, 0.1), waypoint(0.05, 0.1)]))
+        .collect();
+    let script = StrokeScript::new("over the crown", waypoints, Vec::new()).expect("a stroke");
+    let device = VirtualDevice::scripted(script, Clock::Wall);
+    let setup = Instant::now();
+    let mut it = Interaction::start(Box::new(device), &config, None).expect("the head starts");
+    let setup = setup.elapsed().as_secs_f64();
+    let (mut contact_ticks, mut seen) = (0u64, 0u64);
+    while !it.finished() {
+        let v = it.view();
+        if v.ticks > seen {
+            contact_ticks += u64::from(v.contact.is_some()) * (v.ticks - seen);
+            seen = v.ticks;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let r = it.stop().expect("threads join");
+    print_session(
+        &format!(
+            "{seconds:.0} s, a head of {guides} guides combed over the crown (set-up {setup:.1} s)"
+        ),
+        &r,
+        contact_ticks as f64 / seen.max(1) as f64,
     );
 }
 
@@ -193,6 +272,14 @@ fn steal() -> f64 {
 fn main() {
     // `cargo bench` passes `--bench`; any other flag is ignored.
     let s = seconds();
+    let guides = std::env::var("HAIRHANDLE_BENCH_HEAD")
+        .ok()
+        .and_then(|g| g.parse::<usize>().ok())
+        .unwrap_or(300);
+    if std::env::var_os("HAIRHANDLE_BENCH_HEAD_ONLY").is_some() {
+        head_session(guides, s);
+        return;
+    }
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!(
         "machine: {} CPUs, load average {}",
@@ -226,4 +313,7 @@ fn main() {
         res * r,
         jac * j
     );
+    if guides > 0 {
+        head_session(guides, s);
+    }
 }
