@@ -20,7 +20,7 @@ pub use mesh::{
     MAX_MESH_BYTES, MAX_TRIANGLES,
 };
 pub use render::{
-    render_roots, RenderError, RenderHair, RenderStrands, MAX_NEIGHBOURS, MAX_RENDER_STRANDS,
-    MAX_SAMPLES,
+    render_roots, render_roots_on, RenderError, RenderHair, RenderStrands, MAX_NEIGHBOURS,
+    MAX_RENDER_STRANDS, MAX_SAMPLES,
 };
 pub use scalp::{Ellipsoid, Scalp, SurfaceProbe};

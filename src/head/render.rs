@@ -15,8 +15,8 @@
 //! polyline length (guides differ in length). Weights are computed once; a frame costs
 //! `render strands x k x samples` point updates (measured in `benches/render_strands.rs`).
 
-use super::guides::{root_directions, HeadError, Region};
-use super::scalp::Ellipsoid;
+use super::guides::{mesh_roots, root_directions, HeadError, Region};
+use super::scalp::{Ellipsoid, Scalp};
 use nalgebra::{Point3, Vector3};
 
 /// Most render strands of one head (10 times the most guides: drawing more than that at frame
@@ -75,17 +75,45 @@ pub fn render_roots(
     region: &Region,
     count: usize,
 ) -> Result<Vec<Vector3<f64>>, HeadError> {
-    if !(1..=MAX_RENDER_STRANDS).contains(&count) {
-        return Err(HeadError::Invalid {
-            field: "render strands",
-            value: count as f64,
-            why: "must be 1 to 100000",
-        });
-    }
+    check_count(count)?;
     Ok(root_directions(region, count)?
         .into_iter()
         .map(|(theta, phi)| scalp.point(theta, phi))
         .collect())
+}
+
+/// Render roots on `scalp`: on the ellipsoid [`render_roots`]; on a mesh, `count` points spread
+/// over the triangles of `region` read in the mesh's `frame` ([`mesh_roots`], as the guides
+/// grow there), each on its triangle.
+pub fn render_roots_on(
+    scalp: &Scalp,
+    frame: &Ellipsoid,
+    region: &Region,
+    count: usize,
+) -> Result<Vec<Vector3<f64>>, HeadError> {
+    match scalp {
+        Scalp::Ellipsoid(e) => render_roots(e, region, count),
+        Scalp::Mesh(mesh) => {
+            check_count(count)?;
+            Ok(mesh_roots(mesh, frame, region, count)?
+                .into_iter()
+                .map(|(p, _)| p)
+                .collect())
+        }
+    }
+}
+
+/// Refuses a render strand count outside `1..=MAX_RENDER_STRANDS`.
+fn check_count(count: usize) -> Result<(), HeadError> {
+    if (1..=MAX_RENDER_STRANDS).contains(&count) {
+        Ok(())
+    } else {
+        Err(HeadError::Invalid {
+            field: "render strands",
+            value: count as f64,
+            why: "must be 1 to 100000",
+        })
+    }
 }
 
 /// Render roots and their weights over the guides.

@@ -89,13 +89,12 @@ mod tests {
     #[test]
     fn table_is_the_factorial_loop() {
         for offset in 1..=3u32 {
-            for n in 0..MAX_TERMS {
+            for (n, got) in COEFFICIENTS[offset as usize - 1].iter().enumerate() {
                 let mut c = 1.0;
                 for k in 1..=(2 * n as u32 + offset) {
                     c /= k as f64;
                 }
                 let expected = if n % 2 == 1 { -c } else { c };
-                let got = COEFFICIENTS[offset as usize - 1][n];
                 assert_eq!(
                     got.to_bits(),
                     expected.to_bits(),

@@ -6,7 +6,7 @@
 //! both with an ambient floor; hair is also dimmed with distance from the eye (depth cue).
 
 use crate::camera::Basis;
-use hairhandle::head::Ellipsoid;
+use hairhandle::head::{Ellipsoid, ScalpMesh};
 use macroquad::models::{draw_mesh, Mesh, Vertex};
 use macroquad::prelude::{vec2, vec3, Color, Vec3};
 use nalgebra::{Point3, Vector3};
@@ -180,6 +180,34 @@ pub fn tube(
             mesh.indices
                 .extend_from_slice(&[base, base + 1 + k, base + 1 + next]);
         }
+    }
+    draw_mesh(&mesh);
+}
+
+/// A scalp mesh, flat-shaded by `light` (each triangle its own three vertices, so its normal),
+/// in as many draw calls as [`MAX_MESH_VERTICES`] needs.
+pub fn triangle_mesh(scalp: &ScalpMesh, colour: Color, light: &Vector3<f64>) {
+    let mut mesh = Mesh {
+        vertices: Vec::new(),
+        indices: Vec::new(),
+        texture: None,
+    };
+    for (t, tri) in scalp.triangles().iter().enumerate() {
+        if mesh.vertices.len() + 3 > MAX_MESH_VERTICES || mesh.indices.len() + 3 > MAX_MESH_INDICES
+        {
+            draw_mesh(&mesh);
+            mesh.vertices.clear();
+            mesh.indices.clear();
+        }
+        let k = AMBIENT + (1.0 - AMBIENT) * scalp.normal(t).dot(light).max(0.0) as f32;
+        let first = mesh.vertices.len() as u16;
+        for &v in tri {
+            let p = Point3::from(scalp.vertices()[v]);
+            mesh.vertices
+                .push(Vertex::new2(v3(&p), vec2(0.0, 0.0), scaled(colour, k)));
+        }
+        mesh.indices
+            .extend_from_slice(&[first, first + 1, first + 2]);
     }
     draw_mesh(&mesh);
 }

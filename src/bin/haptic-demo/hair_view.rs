@@ -2,7 +2,7 @@
 //! the frame's guide centrelines (`head::RenderHair`), their roots on the scalp of a head or,
 //! for today's wisp, spread around its row of roots; rebuilt when the guides change in number.
 
-use hairhandle::head::{render_roots, Ellipsoid, Region, RenderHair, RenderStrands};
+use hairhandle::head::{render_roots_on, Ellipsoid, Region, RenderHair, RenderStrands, Scalp};
 use hairhandle::interaction::StrandShape;
 use nalgebra::{Point3, Vector3};
 use std::time::Instant;
@@ -18,8 +18,10 @@ const SAMPLES: usize = 40;
 pub enum Roots {
     /// On the scalp's hair region, like the guides.
     Head {
-        /// The scalp.
-        scalp: Ellipsoid,
+        /// The scalp: the ellipsoid or a mesh.
+        scalp: Scalp,
+        /// The ellipsoid in which `region` is read (on a mesh, its frame).
+        frame: Ellipsoid,
         /// Where hair grows.
         region: Region,
     },
@@ -108,9 +110,11 @@ impl HairView {
         {
             let groots: Vec<Vector3<f64>> = guides.iter().map(|g| g.points[0].coords).collect();
             let rroots = match &self.roots {
-                Roots::Head { scalp, region } => {
-                    render_roots(scalp, region, self.count).map_err(|e| e.to_string())
-                }
+                Roots::Head {
+                    scalp,
+                    frame,
+                    region,
+                } => render_roots_on(scalp, frame, region, self.count).map_err(|e| e.to_string()),
                 Roots::Row { half_depth } => Ok(row_roots(&groots, *half_depth, self.count)),
             };
             let built = rroots
@@ -139,7 +143,7 @@ impl HairView {
     }
 
     /// The scalp, when the hair is a head's.
-    pub fn scalp(&self) -> Option<&Ellipsoid> {
+    pub fn scalp(&self) -> Option<&Scalp> {
         match &self.roots {
             Roots::Head { scalp, .. } => Some(scalp),
             Roots::Row { .. } => None,
@@ -192,7 +196,12 @@ mod tests {
                 )
             })
             .collect();
-        let mut view = HairView::new(Roots::Head { scalp, region }, 800);
+        let roots = Roots::Head {
+            scalp: Scalp::from(scalp),
+            frame: scalp,
+            region,
+        };
+        let mut view = HairView::new(roots, 800);
         view.update(&guides);
         assert_eq!(view.count(), 800);
         assert!(view.problem.is_none());

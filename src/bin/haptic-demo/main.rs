@@ -292,7 +292,7 @@ fn run(cli: &Cli) -> Result<(), String> {
         device: cli.device,
         sources: device::Sources::default(),
         render: cli.render.map(|n| n as usize),
-        head: head.map(|h| (h.head.scalp, h.head.region)),
+        head: head.map(|h| (h.scalp, h.head.scalp, h.head.region)),
         out: cli.out.clone(),
         export_at_exit: cli.export_at_exit,
         record: cli.record.clone(),

@@ -18,7 +18,7 @@ use crate::headless::save_recording;
 use crate::raster::hair_color;
 use hairhandle::export::write_curves;
 use hairhandle::haptics::{closest_points_segments, Brush, Capsule, DETACH_BUTTON};
-use hairhandle::head::{Ellipsoid, Region};
+use hairhandle::head::{Ellipsoid, Region, Scalp};
 use hairhandle::interaction::{
     curl_factor, ease_factor, os, ForceLaw, HapticView, Interaction, InteractionConfig,
     PointerSample, Publisher, SessionClock, StrandFrame, StyleControls, ToolMapping,
@@ -40,8 +40,9 @@ pub struct Options {
     pub sources: Sources,
     /// Render strands drawn (0: the guides only; `None`: [`RENDER_WISP`] or [`RENDER_HEAD`]).
     pub render: Option<usize>,
-    /// The head the guides grow on; `None` for the wisp.
-    pub head: Option<(Ellipsoid, Region)>,
+    /// The head the guides grow on: its scalp (ellipsoid or mesh), the ellipsoid its region is
+    /// read in, the region; `None` for the wisp.
+    pub head: Option<(Scalp, Ellipsoid, Region)>,
     /// Where key X (and `export_at_exit`) writes the exports.
     pub out: PathBuf,
     /// Export when the session ends, as key X does.
@@ -139,8 +140,12 @@ pub fn run(opts: Options) -> Result<(), WindowError> {
         ..Default::default()
     };
     let (roots, render) = match opts.head {
-        Some((scalp, region)) => (
-            Roots::Head { scalp, region },
+        Some((scalp, frame, region)) => (
+            Roots::Head {
+                scalp,
+                frame,
+                region,
+            },
             opts.render.unwrap_or(RENDER_HEAD),
         ),
         // The wisp's strands stand for 1e4 fibres each over a few mm: 3 mm deep.
@@ -586,12 +591,11 @@ impl Ui {
             ..Default::default()
         });
         let light = draw3d::light_for(&b);
-        if let Some(scalp) = self.hair.scalp() {
-            draw_mesh(&ellipsoid_mesh(
-                scalp,
-                Color::from_rgba(222, 190, 165, 255),
-                &light,
-            ));
+        let skin = Color::from_rgba(222, 190, 165, 255);
+        match self.hair.scalp() {
+            Some(Scalp::Ellipsoid(e)) => draw_mesh(&ellipsoid_mesh(e, skin, &light)),
+            Some(Scalp::Mesh(m)) => draw3d::triangle_mesh(m, skin, &light),
+            None => {}
         }
         let strand = color(hair_color(hair));
         let px = cam.pixel_at_target(h as f64);
