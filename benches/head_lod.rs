@@ -7,18 +7,23 @@
 //! `cargo bench --bench head_lod` (guides `HAIRHANDLE_HEAD_GUIDES=50,100,300,1000`, laws
 //! `HAIRHANDLE_HEAD_LAWS=paper,contact`, stroke length `HAIRHANDLE_HEAD_SECONDS=1`, contact
 //! between the guides `HAIRHANDLE_HEAD_PAIRS=on` (`on,off` for both, as a head from a scene
-//! has it on), which strands are simulated `HAIRHANDLE_HEAD_SIMULATED=lod,all`; the full
+//! has it on), which strands are simulated `HAIRHANDLE_HEAD_SIMULATED=lod,all`, the fibres per
+//! guide `HAIRHANDLE_HEAD_FIBRES=300`; the full
 //! run of 1000 guides with everything simulated takes minutes). The loop is driven frame by
 //! frame in 2 ms frames as the haptic clock would, without the haptic thread, so the figures
-//! are the simulation's own capacity; `haptic_loop` measures the 1 kHz thread beside it.
+//! are the simulation's own capacity; `haptic_loop` measures the 1 kHz thread beside it. Under
+//! the paper law the held strand is the one the haptic loop's contact tracker
+//! (`haptics::ContactTracker`) holds, updated once a frame: it sticks, combs to the tip and
+//! lets go, as in the demo.
 
+use hairhandle::haptics::{ContactTracker, Strand};
 use hairhandle::head::{Ellipsoid, GuideSpec, Head, Region, Style};
 use hairhandle::interaction::{
-    triple_buffer, ContactCommand, ContactPoint as SimContact, ControlState, ForceLaw, LodConfig,
-    SimConfig, SimLoop, StrandFrame, ToolState, WispConfig,
+    triple_buffer, ContactCommand, ContactPoint as SimContact, ControlState, ForceLaw,
+    HapticConfig, LodConfig, SimConfig, SimLoop, ToolState, WispConfig,
 };
 use hairhandle::model::{HairType, ModelKind};
-use nalgebra::{Point3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use std::time::Instant;
 
 const FRAME: f64 = 2e-3;
@@ -52,19 +57,31 @@ fn head(n: usize) -> Head {
     }
 }
 
+/// Real fibres per guide, the wisp scale (`HAIRHANDLE_HEAD_FIBRES`, default 300 as
+/// `scenes/head.toml`): the paper law's damping on each simulated strand is the law's divided
+/// by it.
+fn fibres() -> f64 {
+    std::env::var("HAIRHANDLE_HEAD_FIBRES")
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok())
+        .filter(|f| f.is_finite() && *f >= 1.0)
+        .unwrap_or(300.0)
+}
+
+/// Teeth pointing down (-z), the row of teeth across the stroke (along y).
+fn brush_orientation() -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2)
+}
+
 fn config(n: usize, law: ForceLaw, everything: bool, strand_contact: bool) -> SimConfig {
     SimConfig {
         wisp: WispConfig {
-            fibres: 300.0,
+            fibres: fibres(),
             ..WispConfig::default()
         },
         head: Some(head(n)),
         law,
-        // Teeth pointing down (-z), the row of teeth across the stroke (along y).
-        brush_orientation: UnitQuaternion::from_axis_angle(
-            &Vector3::z_axis(),
-            std::f64::consts::FRAC_PI_2,
-        ),
+        brush_orientation: brush_orientation(),
         lod: LodConfig {
             everything,
             ..LodConfig::default()
@@ -74,11 +91,15 @@ fn config(n: usize, law: ForceLaw, everything: bool, strand_contact: bool) -> Si
     }
 }
 
-/// The comb from the forehead over the crown to the back at 0.1 m/s, its teeth's tips 5 mm
-/// above the scalp's top, in the hair lying there.
+/// Height (m) of the teeth's tips over the top of the scalp: in the hair lying there (the
+/// 15 mm teeth catch what stands off the scalp), as in `haptic_loop`'s head session.
+const TIP_ABOVE_SCALP: f64 = 0.001;
+
+/// The comb from the forehead over the crown to the back at 0.1 m/s, its teeth's tips
+/// [`TIP_ABOVE_SCALP`] over the scalp's top.
 fn path(t: f64) -> Vector3<f64> {
     let top = Ellipsoid::head().radii.z;
-    Vector3::new(0.05 - 0.1 * t, 0.0, top + 0.005 + 0.015)
+    Vector3::new(0.05 - 0.1 * t, 0.0, top + TIP_ABOVE_SCALP + 0.015)
 }
 
 struct Outcome {
@@ -94,25 +115,6 @@ struct Outcome {
     fallbacks: u64,
 }
 
-/// The strand whose sample is nearest `x`, and the sample's place as a fraction of the strand's
-/// samples (equally spaced in arclength for equal segments).
-fn nearest(frame: &StrandFrame, x: &Vector3<f64>) -> Option<(usize, f64)> {
-    frame
-        .strands
-        .iter()
-        .enumerate()
-        .flat_map(|(i, shape)| {
-            let n = shape.points.len();
-            shape
-                .points
-                .iter()
-                .enumerate()
-                .map(move |(k, p)| ((p.coords - x).norm(), i, k, n))
-        })
-        .min_by(|a, b| a.0.total_cmp(&b.0))
-        .map(|(_, strand, k, n)| (strand, k as f64 / (n.max(2) - 1) as f64))
-}
-
 fn run(n: usize, law: ForceLaw, everything: bool, pairs: bool, seconds: f64) -> Outcome {
     let c = config(n, law, everything, pairs);
     let hair = c.hair;
@@ -123,22 +125,31 @@ fn run(n: usize, law: ForceLaw, everything: bool, pairs: bool, seconds: f64) -> 
     let frames = (seconds / FRAME).round() as u64;
     let (mut awake_sum, mut awake_peak, mut touched) = (0usize, 0usize, 0usize);
     let mut pairs_peak = 0;
+    // The paper law holds the strand the haptic loop's contact tracker holds (stick and comb
+    // to the tip, then free until the teeth leave every strand), updated once per frame.
+    let brush = HapticConfig::default().brush;
+    let mut tracker = ContactTracker::new(brush, Default::default());
+    let orientation = brush_orientation();
     let start = Instant::now();
     for k in 1..=frames {
         let t = k as f64 * FRAME;
         let x = path(t);
-        // The paper law couples the tool to one strand: the one with the sample nearest the
-        // tool point (the haptic loop picks by the same distance).
-        let contact = (law == ForceLaw::Paper)
-            .then(|| nearest(sim.frame(), &x))
-            .flatten()
-            .and_then(|(strand, u)| {
-                let length = sim.strand_model(strand)?.length();
-                Some(SimContact {
-                    strand,
-                    s: u * length,
-                })
-            });
+        let contact = if law == ForceLaw::Paper {
+            let strands: Vec<Strand<'_>> = sim
+                .frame()
+                .strands
+                .iter()
+                .map(|shape| Strand::from_points(&shape.points))
+                .collect();
+            let pose = Isometry3::from_parts(Translation3::from(x), orientation);
+            tracker.update(t, &pose, &strands, false);
+            tracker.contact().map(|c| SimContact {
+                strand: c.strand,
+                s: c.s,
+            })
+        } else {
+            None
+        };
         let cmd = ContactCommand {
             seq: k,
             time: t,
