@@ -272,12 +272,22 @@ fn steal() -> f64 {
 fn main() {
     // `cargo bench` passes `--bench`; any other flag is ignored.
     let s = seconds();
-    let guides = std::env::var("HAIRHANDLE_BENCH_HEAD")
-        .ok()
-        .and_then(|g| g.parse::<usize>().ok())
-        .unwrap_or(300);
-    if std::env::var_os("HAIRHANDLE_BENCH_HEAD_ONLY").is_some() {
-        head_session(guides, s);
+    let guides = match std::env::var("HAIRHANDLE_BENCH_HEAD") {
+        Err(_) => 300,
+        Ok(g) => match g.trim().parse::<usize>() {
+            Ok(n) => n,
+            Err(_) => {
+                eprintln!("HAIRHANDLE_BENCH_HEAD = {g:?}: a number of guides (0: no head session)");
+                std::process::exit(2);
+            }
+        },
+    };
+    if std::env::var("HAIRHANDLE_BENCH_HEAD_ONLY").is_ok_and(|v| v.trim() == "1") {
+        if guides > 0 {
+            head_session(guides, s);
+        } else {
+            eprintln!("HAIRHANDLE_BENCH_HEAD_ONLY=1 with HAIRHANDLE_BENCH_HEAD=0: nothing to run");
+        }
         return;
     }
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();

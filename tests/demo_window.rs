@@ -332,9 +332,9 @@ fn on_a_mesh_head_the_window_draws_the_mesh_and_roots_render_strands_on_it() {
         on_frame = on_frame.max(head.head.scalp.level(&p).abs());
     }
     println!("render roots: off the mesh by at most {on_mesh:.2e} m; the frame ellipsoid's level there up to {on_frame:.2e}");
-    // Measured 4.0e-11 m; OBJ's 9 significant digits alone may round a coordinate of 0.1 m by
-    // 5e-10 m, so the bound is 2e-9 m. Roots on the frame ellipsoid instead would sit about
-    // 1e-4 m off the mesh (the level of the ellipsoid at these roots is up to 1.1e-3).
+    // Measured 4.0e-11 m (the OBJ's printed digits and the probe's rounding); bound 2e-9 m
+    // (50x). Roots on the frame ellipsoid instead would sit about 1e-4 m off the mesh (the
+    // level of the ellipsoid at these roots is up to 1.1e-3).
     assert!(on_mesh < 2e-9, "{on_mesh:e} m");
 
     let decoder = png::Decoder::new(std::fs::File::open(&shot).expect("screenshot written"));
@@ -348,10 +348,12 @@ fn on_a_mesh_head_the_window_draws_the_mesh_and_roots_render_strands_on_it() {
         .filter(|p| is_skin(p))
         .count();
     println!("skin-coloured pixels {skin}");
-    // The head fills much of the view behind 10 guides and 200 render strands (measured
-    // SKIN_MEASURED pixels); bound 5000.
+    // The head fills much of the view behind 10 guides and 200 render strands (measured 62,535
+    // pixels; without a scalp drawn, none). Bound 20,000, for a camera framing the hair a
+    // little differently. This shows a scalp is drawn, not that it is the mesh: the roots
+    // above show the mesh is the one used.
     assert!(
-        skin > 5000,
+        skin > 20_000,
         "only {skin} skin-coloured pixels: no scalp drawn"
     );
 }

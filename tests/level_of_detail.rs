@@ -37,9 +37,13 @@ fn tooth() -> Brush {
 /// Twelve straight 10 cm strands hanging at rest from roots 1 cm apart along x (the first at
 /// x = -5.5 cm), under the contact law.
 fn sim(everything: bool, damped: bool) -> SimLoop {
+    sim_of(STRANDS, everything, damped)
+}
+
+fn sim_of(strands: usize, everything: bool, damped: bool) -> SimLoop {
     let config = SimConfig {
         wisp: WispConfig {
-            strands: STRANDS,
+            strands,
             spacing: 0.01,
             rest_bend: 0.0,
             ..WispConfig::default()
@@ -198,4 +202,37 @@ fn combed_strands_fall_asleep_again_and_cost_a_bounded_error() {
     // time; the error is what it would still have crept. Measured 1.0e-5 m (10 um, a seventh of
     // a fibre's diameter, 1e-4 L); bound 20x that.
     assert!(shape <= 2e-4, "centreline difference {shape} m");
+}
+
+/// `SimCounters::critical_steps` (the costliest strand's IDA steps per frame, summed) against the
+/// total: equal with one strand; with the 12 strands of this wisp all simulated, every frame's
+/// share between the largest strand's and the sum (the mean strand's times 12), and strictly
+/// below the total over the stroke (several strands work while the tooth pushes).
+#[test]
+fn critical_steps_lie_between_one_strand_and_all() {
+    let mut one = sim_of(1, true, false);
+    let mut all = sim(true, false);
+    let (mut last_one, mut last_all) = ((0, 0), (0, 0));
+    for k in 1..=300 {
+        let t = k as f64 * FRAME;
+        one.step_with(&command(k), &mut || t);
+        all.step_with(&command(k), &mut || t);
+        let c = one.frame().counters;
+        assert_eq!(c.critical_steps, c.ida_steps, "one strand, frame {k}");
+        let c = all.frame().counters;
+        let (steps, critical) = (c.ida_steps - last_all.0, c.critical_steps - last_all.1);
+        assert!(critical <= steps, "frame {k}: {critical} > {steps}");
+        assert!(
+            critical * STRANDS as u64 >= steps,
+            "frame {k}: {critical} x {STRANDS} < {steps}"
+        );
+        last_all = (c.ida_steps, c.critical_steps);
+        last_one = (one.frame().counters.ida_steps, 0);
+    }
+    let c = all.frame().counters;
+    println!(
+        "critical steps {} of {} (one strand alone: {})",
+        c.critical_steps, c.ida_steps, last_one.0
+    );
+    assert!(c.critical_steps < c.ida_steps);
 }

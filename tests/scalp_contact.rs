@@ -385,34 +385,48 @@ fn a_strand_thrown_at_the_head_ends_outside_it() {
     );
 }
 
-/// The contact skips the samples of a segment that `Scalp::clear_of_curve` declares clear of
-/// the scalp; that must never drop a point within the margin. Reference: the scalp's own
-/// distance on 400 points of each segment of guides bent at random (on the default ellipsoid
-/// and on its icosphere mesh), so that some segments dive into the head and some hang away.
-#[test]
-fn the_segment_cull_never_skips_a_point_near_the_scalp() {
+/// The default head's ellipsoid and its icosphere mesh (3 subdivisions).
+fn head_surfaces() -> [Scalp; 2] {
     let head = Ellipsoid::head();
-    let surfaces = [
+    [
         Scalp::from(head),
         Scalp::from(Arc::new(ScalpMesh::icosphere(&head, 3))),
-    ];
+    ]
+}
+
+/// `count` straight GA1 guides of 10 segments, 5 to 15 cm, on the default head.
+fn straight_guides(count: usize) -> Vec<StrandModel> {
     let spec = hairhandle::head::GuideSpec {
-        count: 40,
+        count,
         length: (0.05, 0.15),
         segments: 10,
         hair: HairType::GA1,
         style: hairhandle::head::Style::Straight,
         tilt: 1.0,
     };
-    let models = hairhandle::head::grow(&head, &Default::default(), &spec).unwrap();
-    // A deterministic LCG for the bends, +-60 1/m on every coordinate.
-    let mut seed = 7u64;
-    let mut next = move || {
+    hairhandle::head::grow(&Ellipsoid::head(), &Default::default(), &spec).unwrap()
+}
+
+/// A deterministic sequence in [-1, 1) (a 64-bit LCG) from `seed`.
+fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
         seed = seed
             .wrapping_mul(6_364_136_223_846_793_005)
             .wrapping_add(1_442_695_040_888_963_407);
         (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
+    }
+}
+
+/// The contact skips the samples of a segment that `Scalp::clear_of_curve` declares clear of
+/// the scalp; that must never drop a point within the margin. Reference: the scalp's own
+/// distance on 400 points of each segment of guides bent at random (on the default ellipsoid
+/// and on its icosphere mesh), so that some segments dive into the head and some hang away.
+#[test]
+fn the_segment_cull_never_skips_a_point_near_the_scalp() {
+    let surfaces = head_surfaces();
+    let models = straight_guides(40);
+    // Bends of +-60 1/m on every coordinate.
+    let mut next = uniform(7);
     for scalp in &surfaces {
         let (mut clear, mut total) = (0, 0);
         for model in &models {
@@ -423,7 +437,8 @@ fn the_segment_cull_never_skips_a_point_near_the_scalp() {
                 let (b, _) = centreline(model, &q, start + l);
                 for margin in [1e-5, 1e-4, 1e-3] {
                     total += 1;
-                    if !scalp.clear_of_curve(&a, &b, l, margin) {
+                    let (ca, cb) = (scalp.clearance(&a), scalp.clearance(&b));
+                    if !Scalp::clear_of_curve(ca, cb, l, margin) {
                         continue;
                     }
                     clear += 1;
@@ -464,5 +479,57 @@ fn the_distance_alone_is_the_probes() {
             let probe = scalp.probe(&p).map(|p| p.distance.to_bits());
             assert_eq!(scalp.distance(&p).map(f64::to_bits), probe, "at {p:?}");
         }
+    }
+}
+
+/// The contact with its segment cull finds exactly the touching samples a brute-force scan
+/// finds: every sample's point by the hand-written kinematics (`centreline`), probed, touching
+/// where the tube overlaps the scalp. On guides bent at random (+-150 1/m on every coordinate,
+/// segments arching by millimetres) so that parts dive into the head,
+/// on the ellipsoid and on its icosphere mesh. Samples within 1e-12 m of touching are left out
+/// of the comparison (the contact decides with the solver's own kinematics, equal to rounding).
+#[test]
+fn the_culled_contact_finds_what_a_scan_of_every_sample_finds() {
+    let surfaces = head_surfaces();
+    let params = ContactParams::for_hair(HairType::GA1);
+    let models = straight_guides(20);
+    let mut next = uniform(11);
+    for scalp in &surfaces {
+        let (mut touching, mut clear) = (0, 0);
+        for model in &models {
+            let mut contact = ScalpContact::new(params, scalp.clone(), model).unwrap();
+            let mut dynamics = generated(model);
+            let q: Vec<f64> = model.rest.iter().map(|k| k + 150.0 * next()).collect();
+            let found: Vec<f64> = contact
+                .evaluate(&at_rest(&q), &mut *dynamics)
+                .iter()
+                .map(|c| c.s)
+                .collect();
+            for &s in contact.samples() {
+                let (p, _) = centreline(model, &q, s);
+                let gap = scalp.distance(&p).unwrap() - params.strand_radius;
+                if gap.abs() < 1e-12 {
+                    continue;
+                }
+                let hit = found.contains(&s);
+                assert_eq!(
+                    hit,
+                    gap < 0.0,
+                    "sample at {s} m: gap {gap:.3e} m, found {hit}"
+                );
+                if hit {
+                    touching += 1;
+                } else {
+                    clear += 1;
+                }
+            }
+        }
+        // Not vacuous: both kinds occur (measured 231 and 258 touching, 1,293 and 1,254 clear), and
+        // a bound that kept only a fifth of the length term drops touching samples here.
+        assert!(
+            touching > 0 && clear > 0,
+            "{touching} touching, {clear} clear"
+        );
+        println!("contact against the scan: {touching} touching, {clear} clear samples agree");
     }
 }

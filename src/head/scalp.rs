@@ -130,20 +130,12 @@ impl Ellipsoid {
         })
     }
 
-    /// Whether every point of any curve of arclength `length` (m) from `a` to `b` has a
-    /// distance estimate of at least `margin` (m, > 0). The level `F` is Lipschitz with
-    /// constant `1 / a_min` and `|grad F| <= 1 / a_min`, so where `F >= 0` the estimate
-    /// `F / |grad F|` is at least `a_min F`, and along the curve `F >= (F(a) + F(b)) / 2 -
-    /// length / (2 a_min)`.
-    pub fn clear_of_curve(
-        &self,
-        a: &Vector3<f64>,
-        b: &Vector3<f64>,
-        length: f64,
-        margin: f64,
-    ) -> bool {
-        let lo = self.radii.min();
-        lo * (self.level(a) + self.level(b)) - length >= 2.0 * margin
+    /// A lower bound on the distance estimate that is Lipschitz with constant 1: `a_min F(p)`
+    /// with `F` the level. `F` is Lipschitz with constant `1 / a_min` and `|grad F| <= 1 /
+    /// a_min`, so where it is `>= 0` the estimate `F / |grad F|` is at least `a_min F`
+    /// ([`Scalp::clear_of_curve`]).
+    pub fn clearance(&self, p: &Vector3<f64>) -> f64 {
+        self.radii.min() * self.level(p)
     }
 
     /// The distance estimate at `p` and its derivatives; `None` within 1e-9 of the centre (in
@@ -220,25 +212,26 @@ impl Scalp {
         }
     }
 
-    /// Whether no point of any curve of arclength `length` (m) from `a` to `b` comes closer
-    /// than `margin` (m, > 0) to the surface by [`distance`](Self::distance): a cheap test
-    /// that lets a contact skip the samples of a segment far from the scalp
-    /// ([`Ellipsoid::clear_of_curve`]; on a mesh the signed Euclidean distance is Lipschitz
-    /// with constant 1, so the curve stays at least `(d(a) + d(b) - length) / 2` away).
-    pub fn clear_of_curve(
-        &self,
-        a: &Vector3<f64>,
-        b: &Vector3<f64>,
-        length: f64,
-        margin: f64,
-    ) -> bool {
+    /// A Lipschitz-1 function of the point that bounds [`distance`](Self::distance) from below
+    /// wherever it is positive: [`Ellipsoid::clearance`], or on a mesh the signed Euclidean
+    /// distance itself (NaN where the probe gives none: no bound).
+    pub fn clearance(&self, p: &Vector3<f64>) -> f64 {
         match self {
-            Scalp::Ellipsoid(e) => e.clear_of_curve(a, b, length, margin),
-            Scalp::Mesh(m) => match (m.probe(a), m.probe(b)) {
-                (Some(pa), Some(pb)) => pa.distance + pb.distance - length >= 2.0 * margin,
-                _ => false,
-            },
+            Scalp::Ellipsoid(e) => e.clearance(p),
+            Scalp::Mesh(m) => m.probe(p).map_or(f64::NAN, |probe| probe.distance),
         }
+    }
+
+    /// Whether no point of any curve of arclength `length` (m) whose ends have clearances `ca`
+    /// and `cb` ([`clearance`](Self::clearance)) comes closer than `margin` (m, > 0) to the
+    /// surface by [`distance`](Self::distance): along the curve the clearance stays above
+    /// `(ca + cb - length) / 2`. A cheap test that lets a contact skip the samples of a segment
+    /// far from the scalp. The relative slack of 1e-12 keeps rounding at equality on the safe
+    /// side. On a mesh it relies on the distance's sign, which the mesh checks guarantee
+    /// except near the vertices they do not refuse ([`ScalpMesh`]: fans touching at a vertex).
+    pub fn clear_of_curve(ca: f64, cb: f64, length: f64, margin: f64) -> bool {
+        debug_assert!(margin > 0.0, "the bound needs a positive margin");
+        ca + cb - length >= 2.0 * margin * (1.0 + 1e-12)
     }
 
     /// The largest normal curvature (1/m) the contact's sample spacing allows for

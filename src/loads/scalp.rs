@@ -189,11 +189,15 @@ impl ScalpContact {
             let model = dynamics.model();
             let line = Centreline::new(model, q);
             let margin = radius * 1.001;
-            let clear: Vec<bool> = (0..model.segments())
-                .map(|k| {
-                    let (a, b) = (line.vertex(k), line.vertex(k + 1));
-                    self.scalp.clear_of_curve(&a, &b, model.lengths[k], margin)
-                })
+            // One clearance per segment end, each shared by two segments.
+            let ends: Vec<f64> = (0..=model.segments())
+                .map(|k| self.scalp.clearance(&line.vertex(k)))
+                .collect();
+            let clear: Vec<bool> = model
+                .lengths
+                .iter()
+                .enumerate()
+                .map(|(k, &l)| Scalp::clear_of_curve(ends[k], ends[k + 1], l, margin))
                 .collect();
             self.samples
                 .iter()

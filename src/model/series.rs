@@ -46,8 +46,8 @@ const MAX_TERMS: usize = 14;
 /// `(-1)^n / (2n + offset)!` for `offset = 1, 2, 3` (rows) and `n < MAX_TERMS`, evaluated at
 /// compile time by the same divisions a run-time loop would do (IEEE arithmetic, so the
 /// values are bit for bit those of `1 / 1 / 2 / ... / (2n + offset)`). A table because these
-/// functions sit in every centreline point: summing the factorials per call cost half the
-/// time of a head's simulation.
+/// functions sit in every centreline point: summing the factorials per call was 59 % of a
+/// 300-guide head's profile.
 const COEFFICIENTS: [[f64; MAX_TERMS]; 3] = {
     let mut table = [[0.0; MAX_TERMS]; 3];
     let mut row = 0;
@@ -71,6 +71,7 @@ const COEFFICIENTS: [[f64; MAX_TERMS]; 3] = {
 /// `sum_{n<terms} (-z)^n / (2n + offset)!` by Horner's rule (`offset` 1 to 3, `terms` at most
 /// [`MAX_TERMS`]).
 fn series<S: Real>(z: S, offset: u32, terms: usize) -> S {
+    debug_assert!((1..=3).contains(&offset) && (1..=MAX_TERMS).contains(&terms));
     let coef = &COEFFICIENTS[offset as usize - 1][..terms];
     let mut acc = S::cst(coef[terms - 1]);
     for &c in coef[..terms - 1].iter().rev() {
