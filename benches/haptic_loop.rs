@@ -11,12 +11,12 @@
 
 use hairhandle::dynamics::StrandDynamics;
 use hairhandle::haptics::{Clock, StrokeScript, VirtualDevice, Waypoint};
-use hairhandle::head::{Ellipsoid, GuideSpec, Head, Region, Style};
+use hairhandle::head::Ellipsoid;
 use hairhandle::interaction::{
     comb_session, settle, Interaction, InteractionConfig, Lockstep, Pacer, PeriodStats,
     SessionClock, StrokeSpeeds, ToolMapping, WispConfig,
 };
-use hairhandle::model::{HairType, ModelKind};
+use hairhandle::model::HairType;
 use hairhandle::solver::SolverKind;
 use nalgebra::{DMatrix, Point3, UnitQuaternion, Vector3};
 use std::time::Instant;
@@ -30,7 +30,10 @@ fn seconds() -> f64 {
 }
 
 mod common;
+#[path = "common/head.rs"]
+mod head_scene;
 use common::{drive, long_session, print_session};
+use head_scene::{teeth_down, wavy_head, TIP_ABOVE_SCALP};
 
 fn realtime(seconds: f64) {
     let mut config = InteractionConfig {
@@ -50,31 +53,13 @@ fn realtime(seconds: f64) {
     );
 }
 
-/// Height (m) of the teeth's tips over the top of the scalp in the head session.
-const TIP_ABOVE_SCALP: f64 = 0.001;
-
 /// The 1 kHz loop for `seconds` beside a head of `guides` wavy GA1 guides (12 to 20 cm, 10
 /// segments, 300 fibres each, settled on the scalp, level of detail and contact between guides
 /// on, as a head from a scene), the virtual device combing from the forehead over the crown
 /// and back at 0.1 m/s with the teeth's tips [`TIP_ABOVE_SCALP`] over the scalp's top, in the hair
 /// lying there (the 15 mm teeth catch what stands off the scalp).
 fn head_session(guides: usize, seconds: f64) {
-    let head = Head {
-        scalp: Ellipsoid::head(),
-        region: Region::default(),
-        spec: GuideSpec {
-            count: guides,
-            length: (0.12, 0.2),
-            segments: 10,
-            hair: HairType::GA1,
-            style: Style::Wavy {
-                amplitude: 30.0,
-                wavelength: 0.05,
-            },
-            tilt: 60f64.to_radians(),
-        },
-        model: ModelKind::SuperHelix2,
-    };
+    let head = wavy_head(guides);
     let mut config = InteractionConfig {
         duration: Some(seconds),
         ..InteractionConfig::default()
@@ -89,7 +74,7 @@ fn head_session(guides: usize, seconds: f64) {
     config.haptic.mapping = ToolMapping {
         offset: Vector3::new(0.0, 0.0, top),
         axes: UnitQuaternion::identity(),
-        brush: UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2),
+        brush: teeth_down(),
     };
     let waypoint = |x: f64, pause: f64| Waypoint {
         position: Point3::new(x, 0.0, 0.0),

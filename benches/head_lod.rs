@@ -17,14 +17,17 @@
 //! lets go, as in the demo.
 
 use hairhandle::haptics::{ContactTracker, Strand};
-use hairhandle::head::{Ellipsoid, GuideSpec, Head, Region, Style};
+use hairhandle::head::Ellipsoid;
 use hairhandle::interaction::{
     triple_buffer, ContactCommand, ContactPoint as SimContact, ControlState, ForceLaw,
     HapticConfig, LodConfig, SimConfig, SimLoop, ToolState, WispConfig,
 };
-use hairhandle::model::{HairType, ModelKind};
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use std::time::Instant;
+
+#[path = "common/head.rs"]
+mod head_scene;
+use head_scene::{teeth_down, wavy_head, TIP_ABOVE_SCALP};
 
 const FRAME: f64 = 2e-3;
 
@@ -35,26 +38,6 @@ fn env_list(name: &str, default: &str) -> Vec<String> {
         .map(|s| s.trim().to_owned())
         .filter(|s| !s.is_empty())
         .collect()
-}
-
-/// `n` wavy GA1 guides, 12 to 20 cm, over the default scalp (as `scenes/head.toml`).
-fn head(n: usize) -> Head {
-    Head {
-        scalp: Ellipsoid::head(),
-        region: Region::default(),
-        spec: GuideSpec {
-            count: n,
-            length: (0.12, 0.2),
-            segments: 10,
-            hair: HairType::GA1,
-            style: Style::Wavy {
-                amplitude: 30.0,
-                wavelength: 0.05,
-            },
-            tilt: 60f64.to_radians(),
-        },
-        model: ModelKind::SuperHelix2,
-    }
 }
 
 /// Real fibres per guide, the wisp scale (`HAIRHANDLE_HEAD_FIBRES`, default 300 as
@@ -68,20 +51,15 @@ fn fibres() -> f64 {
         .unwrap_or(300.0)
 }
 
-/// Teeth pointing down (-z), the row of teeth across the stroke (along y).
-fn brush_orientation() -> UnitQuaternion<f64> {
-    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2)
-}
-
 fn config(n: usize, law: ForceLaw, everything: bool, strand_contact: bool) -> SimConfig {
     SimConfig {
         wisp: WispConfig {
             fibres: fibres(),
             ..WispConfig::default()
         },
-        head: Some(head(n)),
+        head: Some(wavy_head(n)),
         law,
-        brush_orientation: brush_orientation(),
+        brush_orientation: teeth_down(),
         lod: LodConfig {
             everything,
             ..LodConfig::default()
@@ -90,10 +68,6 @@ fn config(n: usize, law: ForceLaw, everything: bool, strand_contact: bool) -> Si
         ..SimConfig::default()
     }
 }
-
-/// Height (m) of the teeth's tips over the top of the scalp: in the hair lying there (the
-/// 15 mm teeth catch what stands off the scalp), as in `haptic_loop`'s head session.
-const TIP_ABOVE_SCALP: f64 = 0.001;
 
 /// The comb from the forehead over the crown to the back at 0.1 m/s, its teeth's tips
 /// [`TIP_ABOVE_SCALP`] over the scalp's top.
@@ -129,7 +103,7 @@ fn run(n: usize, law: ForceLaw, everything: bool, pairs: bool, seconds: f64) -> 
     // to the tip, then free until the teeth leave every strand), updated once per frame.
     let brush = HapticConfig::default().brush;
     let mut tracker = ContactTracker::new(brush, Default::default());
-    let orientation = brush_orientation();
+    let orientation = teeth_down();
     let start = Instant::now();
     for k in 1..=frames {
         let t = k as f64 * FRAME;
