@@ -527,9 +527,15 @@ impl CoupledStrand {
     }
 
     /// Sets the other strands' chords this strand meets over the frame ending at `t1` (s), as
-    /// held teeth of `params` (`None`: no neighbour). Held chords jump between frames, so a
-    /// frame with neighbours, or the first without them after one, restarts the integration
-    /// at the output from `y'` consistent with them and stops exactly at `t1`.
+    /// held teeth of `params` (`None`: no neighbour), and stops the integration exactly at `t1`.
+    ///
+    /// Held chords jump between frames, and so does their force where one touches the strand:
+    /// then the integration restarts at the output from `y'` consistent with the new chords.
+    /// Where no chord touches the strand at the output, old or new, the force is zero on both
+    /// sides of the frame boundary and nothing jumps: IDA goes on with its step size and order
+    /// (a restart costs a new start at order 1 from a small step, most of a frame's steps for a
+    /// strand at rest among its neighbours). A chord that reaches the strand later in the frame
+    /// does so continuously, through the penalty's onset.
     pub fn set_neighbours(
         &mut self,
         t1: f64,
@@ -540,6 +546,7 @@ impl CoupledStrand {
             return Ok(());
         }
         self.run.rewind_to_output()?;
+        let touched = self.touches_neighbours();
         let slot = &mut self.run.load_mut().0.neighbours;
         match neighbours {
             Some((params, motion)) => match slot {
@@ -552,8 +559,15 @@ impl CoupledStrand {
             },
             None => *slot = None,
         }
-        self.run.restart_at_output()?;
+        if touched || self.touches_neighbours() {
+            self.run.restart_at_output()?;
+        }
         self.run.set_stop_time(t1)
+    }
+
+    /// Whether a neighbour's chord touches the strand in the output state (a force acts).
+    fn touches_neighbours(&mut self) -> bool {
+        !self.neighbour_contacts().is_empty()
     }
 
     /// Advances over the frame ending at `t1` (s) by `advance` with `neighbours` set
