@@ -268,9 +268,11 @@ fn bad_input_is_a_clear_error_not_a_panic() {
 fn the_3dof_model_combs_in_plane_like_the_2dof_one() {
     // The scripted strokes stay in the wisp's bending plane, where the two models agree to
     // 1.7e-7 m (docs/fidelity.md): the felt forces of the paper's law must agree too, to the
-    // integrator's tolerance (1e-4). Measured (GA1, 3 strands): along 3.4e-8, across 4.8e-6
-    // apart; bound 1e-4, 20x above. A 3-DOF strand that bent about its minor axis in the
-    // plane, or a generated 3-DOF set with a wrong term, changes them by far more.
+    // integrator's tolerance (rtol = atol = 1e-4, the rates to atol / RATE_TIME). Measured
+    // (GA1, 3 strands): along 4.1e-6, across 2.6e-4 apart (3.4e-8 and 4.8e-6 with the rates
+    // held to atol as well); bounds 1e-4 and 3e-3, 24x and 12x above. A 3-DOF strand that
+    // bent about its minor axis in the plane, or a generated 3-DOF set with a wrong term, is
+    // caught where it changes a mean force by more than that.
     let dir = tempfile::tempdir().unwrap();
     let mut means = Vec::new();
     for model in ["super-helix-2", "super-helix-3"] {
@@ -312,5 +314,5 @@ fn the_3dof_model_combs_in_plane_like_the_2dof_one() {
     );
     assert!(two.0.abs() > 1e-2 && two.1.abs() > 1e-3, "{two:?}");
     assert!(rel(three.0, two.0) < 1e-4, "{two:?} {three:?}");
-    assert!(rel(three.1, two.1) < 1e-4, "{two:?} {three:?}");
+    assert!(rel(three.1, two.1) < 3e-3, "{two:?} {three:?}");
 }

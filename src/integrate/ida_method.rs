@@ -90,7 +90,14 @@ impl<L: Load> Integrator<L> {
         let (y, yp) = problem.consistent_start(t0, &y)?;
         let opts = IdaOptions {
             rtol: settings.tol.rtol,
-            atol: Tolerance::Scalar(settings.tol.atol),
+            atol: match settings.rate_atol {
+                Some(rate) => Tolerance::Vector(
+                    (0..2 * q.len())
+                        .map(|i| if i < q.len() { settings.tol.atol } else { rate })
+                        .collect(),
+                ),
+                None => Tolerance::Scalar(settings.tol.atol),
+            },
             // Budgets are counted here between steps; IDA's own limit only backs them up.
             max_steps: Some(settings.steps_per_advance),
             use_analytic_jacobian: settings.tol.analytic_jacobian,

@@ -57,6 +57,9 @@ pub struct Settings {
     /// and after each restart, from the distance to where it is asked to go: this time (or the
     /// load's next jump before it) instead of the next output time.
     pub horizon: Option<f64>,
+    /// Absolute tolerance on the rates `v` (rad/(m s)) where it differs from `tol.atol`;
+    /// `None`: `tol.atol` on every component.
+    pub rate_atol: Option<f64>,
 }
 
 impl Default for Settings {
@@ -66,6 +69,7 @@ impl Default for Settings {
             steps_per_advance: DEFAULT_STEP_BUDGET,
             total_steps: None,
             horizon: None,
+            rate_atol: None,
         }
     }
 }

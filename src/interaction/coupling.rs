@@ -392,6 +392,13 @@ pub struct CoupledStrand {
 /// IDA steps allowed per frame: a frame that needs more has stalled; fail it instead of hanging.
 const STEPS_PER_FRAME: i64 = 20_000;
 
+/// Time (s) that turns the tolerance on curvatures into the one on their rates: a strand's
+/// rates are held to `atol / RATE_TIME` (rad/(m s)), so a rate error within it, kept over one
+/// haptic period (1 ms), moves a curvature by at most `atol`. The same `atol` on both would
+/// hold the rates a thousand times tighter than the shape they move over a period; IDA's
+/// error estimate of a dragged strand is dominated by its rates (the distal segments' twist).
+pub const RATE_TIME: f64 = 1e-3;
+
 /// Why a strand could not be built or advanced.
 #[derive(Debug, thiserror::Error)]
 pub enum StrandError {
@@ -454,6 +461,7 @@ impl CoupledStrand {
                 analytic_jacobian: true,
             },
             steps_per_advance: STEPS_PER_FRAME,
+            rate_atol: Some(atol / RATE_TIME),
             ..Settings::default()
         };
         Ok(CoupledStrand {

@@ -35,7 +35,8 @@ pub struct WispConfig {
     pub model: ModelKind,
     /// IDA relative tolerance.
     pub rtol: f64,
-    /// IDA absolute tolerance (rad/m, rad/(m s)).
+    /// IDA absolute tolerance on the curvatures (rad/m); on their rates it is
+    /// `atol / RATE_TIME` (rad/(m s), [`crate::interaction::RATE_TIME`]).
     pub atol: f64,
 }
 

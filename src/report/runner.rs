@@ -656,6 +656,7 @@ fn run_ida(spec: &RunSpec, dynamics: Box<dyn StrandDynamics>, tol: Tolerances) -
         steps_per_advance: spec.step_budget,
         total_steps: Some(spec.step_budget),
         horizon: Some(spec.duration),
+        rate_atol: None,
     };
     let load = ScriptedLoad::new(spec.contact);
     let started = Integrator::start(dynamics, load, 0.0, &spec.q0, &spec.v0, &settings);
