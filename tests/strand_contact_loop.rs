@@ -172,7 +172,7 @@ fn check(
     );
     assert!(pairs > 0);
     // With it, while pushed: the lag of the held neighbour, `speed tau` = 6 um (measured
-    // 7.7 um; bound twice the lag).
+    // 7.9 um; bound twice the lag).
     let lag = speed * hairhandle::loads::penalty::RELAXATION_TIME;
     assert!(
         smallest > 2.0 * r - 2.0 * lag,
