@@ -549,13 +549,12 @@ fn a_loop_that_falls_behind_drops_time_instead_of_lengthening_its_frames() {
         (f - f_ref).norm() / f_ref.norm()
     );
     // The strand is pressed: a visible deflection, not a trivial agreement at rest. Measured:
-    // curvatures 1.6e-4 of max |q| apart, forces 1.4e-3 (IDA's error at rtol = atol = 1e-4,
-    // rates to atol / RATE_TIME, over one 20 ms frame against ten 2 ms ones; 1.6e-6 and
-    // 1.5e-5 with the rates held to atol as well); bounds 2e-3 and 1.5e-2, 12x and 11x above.
+    // curvatures 1.6e-6 of max |q| apart, forces 1.5e-5 (IDA's error at rtol 1e-4 over one
+    // 20 ms frame against ten 2 ms ones); bounds 1e-4 and 1e-3, 60x and 70x above.
     assert!(scale > 1e-2, "{scale}");
-    assert!(diff < 2e-3 * scale, "{diff} of {scale}");
+    assert!(diff < 1e-4 * scale, "{diff} of {scale}");
     assert!(
-        (f - f_ref).norm() < 1.5e-2 * f_ref.norm(),
+        (f - f_ref).norm() < 1e-3 * f_ref.norm(),
         "{f} against {f_ref}"
     );
 }

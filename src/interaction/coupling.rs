@@ -392,12 +392,48 @@ pub struct CoupledStrand {
 /// IDA steps allowed per frame: a frame that needs more has stalled; fail it instead of hanging.
 const STEPS_PER_FRAME: i64 = 20_000;
 
-/// Time (s) that turns the tolerance on curvatures into the one on their rates: a strand's
-/// rates are held to `atol / RATE_TIME` (rad/(m s)), so a rate error within it, kept over one
-/// haptic period (1 ms), moves a curvature by at most `atol`. The same `atol` on both would
-/// hold the rates a thousand times tighter than the shape they move over a period; IDA's
-/// error estimate of a dragged strand is dominated by its rates (the distal segments' twist).
+/// Time (s) that turns the tolerance on curvatures into the one on their rates
+/// ([`StrandTolerances::interactive`]): rates held to `atol / RATE_TIME` (rad/(m s)), so a rate
+/// error within it, kept over one haptic period (1 ms), moves a curvature by at most `atol`.
+/// The same `atol` on both holds the rates a thousand times tighter than the shape they move
+/// over a period; IDA's error estimate of a dragged strand is dominated by its rates (the
+/// distal segments' twist).
 pub const RATE_TIME: f64 = 1e-3;
+
+/// IDA's tolerances for one strand.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StrandTolerances {
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance on the curvatures (rad/m).
+    pub atol: f64,
+    /// Absolute tolerance on their rates (rad/(m s)).
+    pub rate_atol: f64,
+}
+
+impl StrandTolerances {
+    /// `atol` on the curvatures, `atol / RATE_TIME` on the rates: for the paper's law, whose
+    /// felt force is a damper on the tool's velocity relative to the strand
+    /// (`tests/rate_tolerance.rs`: 7e-4 of the force's peak from a reference at 1e-9).
+    pub fn interactive(rtol: f64, atol: f64) -> Self {
+        StrandTolerances {
+            rtol,
+            atol,
+            rate_atol: atol / RATE_TIME,
+        }
+    }
+
+    /// `atol` on curvatures and rates alike: for the contact law, whose friction against the
+    /// teeth turns over a slip of 1 mm/s and whose felt peaks moved with looser rates (the
+    /// headless table's GA1 peak from 1.0 to 4.8 N).
+    pub fn uniform(rtol: f64, atol: f64) -> Self {
+        StrandTolerances {
+            rtol,
+            atol,
+            rate_atol: atol,
+        }
+    }
+}
 
 /// Why a strand could not be built or advanced.
 #[derive(Debug, thiserror::Error)]
@@ -415,8 +451,8 @@ pub enum StrandError {
 
 impl CoupledStrand {
     /// Starts `dynamics` at time `t0` from `(q, v)`, made consistent by
-    /// [`Integrator::start`]. A solver without the contact term is refused now, since the tool
-    /// touches the strand later.
+    /// [`Integrator::start`], with [`StrandTolerances::interactive`] tolerances. A solver
+    /// without the contact term is refused now, since the tool touches the strand later.
     pub fn new(
         dynamics: Box<dyn StrandDynamics>,
         t0: f64,
@@ -425,18 +461,19 @@ impl CoupledStrand {
         rtol: f64,
         atol: f64,
     ) -> Result<Self, StrandError> {
-        Self::with_scalp(dynamics, None, t0, q, v, (rtol, atol))
+        let tol = StrandTolerances::interactive(rtol, atol);
+        Self::with_scalp(dynamics, None, t0, q, v, tol)
     }
 
-    /// [`new`](Self::new) for a strand that also touches `scalp` (when `Some`) at all times;
-    /// `tol` is `(rtol, atol)`.
+    /// [`new`](Self::new) for a strand that also touches `scalp` (when `Some`) at all times,
+    /// integrated to `tol`.
     pub fn with_scalp(
         dynamics: Box<dyn StrandDynamics>,
         scalp: Option<ScalpContact>,
         t0: f64,
         q: &[f64],
         v: &[f64],
-        (rtol, atol): (f64, f64),
+        tol: StrandTolerances,
     ) -> Result<Self, StrandError> {
         let mut dynamics = dynamics;
         dynamics
@@ -456,12 +493,12 @@ impl CoupledStrand {
         };
         let settings = Settings {
             tol: Tolerances {
-                rtol,
-                atol,
+                rtol: tol.rtol,
+                atol: tol.atol,
                 analytic_jacobian: true,
             },
             steps_per_advance: STEPS_PER_FRAME,
-            rate_atol: Some(atol / RATE_TIME),
+            rate_atol: Some(tol.rate_atol),
             ..Settings::default()
         };
         Ok(CoupledStrand {

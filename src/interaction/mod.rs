@@ -44,8 +44,8 @@ mod wisp;
 
 pub use self::clock::{Pacer, SessionClock};
 pub use self::coupling::{
-    contact_velocity, CoupledStrand, CouplingConfig, ForceLaw, StrandShape, ToolReaction,
-    ToolSegment, RATE_TIME,
+    contact_velocity, CoupledStrand, CouplingConfig, ForceLaw, StrandShape, StrandTolerances,
+    ToolReaction, ToolSegment, RATE_TIME,
 };
 pub use self::haptic::{coefficients, HapticConfig, HapticLoop, TickReport, ToolMapping};
 pub use self::lod::{Bounds, Changes, Lod, LodConfig, LodError, StrandView, Sweep};

@@ -8,7 +8,8 @@
 //! which is what makes a session replayable sample for sample.
 
 use super::coupling::{
-    CoupledStrand, CouplingConfig, ForceLaw, StrandError, StrandShape, ToolReaction, ToolSegment,
+    CoupledStrand, CouplingConfig, ForceLaw, StrandError, StrandShape, StrandTolerances,
+    ToolReaction, ToolSegment,
 };
 use super::lod::{Lod, LodConfig, LodError, StrandView, Sweep};
 use super::messages::{
@@ -1106,7 +1107,11 @@ impl SimLoop {
             None => None,
         };
         let v = v.unwrap_or(&zero);
-        CoupledStrand::with_scalp(dynamics, scalp, t0, q, v, (w.rtol, w.atol)).map_err(failed)
+        let tol = match self.config.law {
+            ForceLaw::Paper => StrandTolerances::interactive(w.rtol, w.atol),
+            ForceLaw::Contact => StrandTolerances::uniform(w.rtol, w.atol),
+        };
+        CoupledStrand::with_scalp(dynamics, scalp, t0, q, v, tol).map_err(failed)
     }
 
     /// Every strand of `hair` at its start shape ([`start_shape`](Self::start_shape)), at the

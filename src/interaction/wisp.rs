@@ -36,7 +36,8 @@ pub struct WispConfig {
     /// IDA relative tolerance.
     pub rtol: f64,
     /// IDA absolute tolerance on the curvatures (rad/m); on their rates it is
-    /// `atol / RATE_TIME` (rad/(m s), [`crate::interaction::RATE_TIME`]).
+    /// `atol / RATE_TIME` under the paper's law, `atol` under the contact law (rad/(m s),
+    /// [`crate::interaction::StrandTolerances`]).
     pub atol: f64,
 }
 
