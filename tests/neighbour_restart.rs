@@ -67,10 +67,10 @@ fn untouching_neighbours_neither_restart_nor_change_the_motion() {
     }
     let steps_among = among.counters().unwrap().steps;
     let steps_alone = alone.counters().unwrap().steps;
-    // Same motion: both runs hold IDA's local error to rtol 1e-6; one stops at every frame's
-    // end, the other steps past it and interpolates, so they differ by their accumulated
-    // local errors. Measured: 1.9e-7 of the largest curvature, 7.3e-7 of the largest rate
-    // (4.8e-6 and 1.3e-5 with a restart every frame); bounded at 2e-5.
+    // Same motion: both runs hold IDA's local error to rtol 1e-6 (rates to atol / RATE_TIME);
+    // one stops at every frame's end, the other steps past it and interpolates, so they differ
+    // by their accumulated local errors. Measured: 6.4e-7 of the largest curvature, 1.3e-6 of
+    // the largest rate (6.8e-6 and 1.7e-5 with a restart every frame); bounded at 2e-5.
     let (qa, va) = among.state();
     let (qb, vb) = alone.state();
     let scale_q = qb.iter().fold(0.0f64, |m, x| m.max(x.abs()));
@@ -90,9 +90,8 @@ fn untouching_neighbours_neither_restart_nor_change_the_motion() {
         );
     }
     // No restart: a restart begins again at order 1 from a small step. Measured over the 60
-    // frames: 1225 steps among the neighbours, 1110 alone (the stop at each frame's end costs
-    // about 2 steps a frame); with a restart every frame 2394 (21 a frame more). Bounded at 5
-    // a frame more than alone.
+    // frames: 1052 steps among the neighbours, 1050 alone; with a restart every frame 2149
+    // (18 a frame more). Bounded at 5 a frame more than alone.
     assert!(
         steps_among <= steps_alone + 5 * FRAMES as i64,
         "{steps_among} steps among far neighbours against {steps_alone} without them"
