@@ -53,21 +53,18 @@ fn drag(rtol: f64, atol: f64) -> (Vec<Vector3<f64>>, Vec<nalgebra::Point3<f64>>)
     (forces, shape.points)
 }
 
+/// The largest of `values` (0 for none).
+fn largest(values: impl Iterator<Item = f64>) -> f64 {
+    values.fold(0.0, f64::max)
+}
+
 #[test]
 fn interactive_tolerances_against_a_tight_reference() {
     let (f, line) = drag(1e-4, 1e-4);
     let (f_ref, line_ref) = drag(1e-9, 1e-9);
-    let peak = f_ref.iter().map(|f| f.norm()).fold(0.0, f64::max);
-    let force_error = f
-        .iter()
-        .zip(&f_ref)
-        .map(|(a, b)| (a - b).norm())
-        .fold(0.0, f64::max);
-    let line_error = line
-        .iter()
-        .zip(&line_ref)
-        .map(|(a, b)| (a - b).norm())
-        .fold(0.0, f64::max);
+    let peak = largest(f_ref.iter().map(|f| f.norm()));
+    let force_error = largest(f.iter().zip(&f_ref).map(|(a, b)| (a - b).norm()));
+    let line_error = largest(line.iter().zip(&line_ref).map(|(a, b)| (a - b).norm()));
     eprintln!("hand force: peak {peak:.3e} N, largest difference {force_error:.3e} N; centreline: largest difference {line_error:.3e} m");
     // Measured: peak 3.1e-2 N; the hand's force 2.3e-5 N (7e-4 of the peak) and the
     // centreline 1.1e-6 m from the reference (1.1e-6 N and 2.9e-8 m with the rates held to
