@@ -9,7 +9,7 @@ use hairhandle::dynamics::StrandDynamics;
 use hairhandle::head::{Ellipsoid, Scalp, ScalpMesh};
 use hairhandle::integrate::{Integrator, Settings, Tolerances};
 use hairhandle::loads::{ContactParams, ScalpContact};
-use hairhandle::model::kinematics::{centreline, point_jacobian, polyline};
+use hairhandle::model::kinematics::{centreline, motion_bounds, point_jacobian, polyline};
 use hairhandle::model::{HairType, StrandModel};
 use hairhandle::solver::{solver_for_needs, SolverKind};
 use hairhandle::statics::equilibrium_under_load;
@@ -531,5 +531,94 @@ fn the_culled_contact_finds_what_a_scan_of_every_sample_finds() {
             "{touching} touching, {clear} clear"
         );
         println!("contact against the scan: {touching} touching, {clear} clear samples agree");
+    }
+}
+
+/// `motion_bounds` bounds how far every centreline point moves between two shapes. Reference:
+/// the hand-written kinematics at 50 points per segment, for guides bent at random (+-60 1/m)
+/// and moved by +-0.01 to +-10 1/m on every coordinate. The bound's slack is printed.
+#[test]
+fn motion_bounds_hold_on_the_centreline() {
+    let models = straight_guides(20);
+    let mut next = uniform(5);
+    let mut tightest = 0.0f64;
+    for model in &models {
+        for size in [0.01, 0.1, 1.0, 10.0] {
+            let a: Vec<f64> = model.rest.iter().map(|k| k + 60.0 * next()).collect();
+            let b: Vec<f64> = a.iter().map(|k| k + size * next()).collect();
+            let factors = motion_bounds(model, &a, &b);
+            let mut start = 0.0;
+            for (k, &l) in model.lengths.iter().enumerate() {
+                for i in 0..=50 {
+                    let s = start + l * i as f64 / 50.0;
+                    let moved = (centreline(model, &b, s).0 - centreline(model, &a, s).0).norm();
+                    let bound = s * factors[k];
+                    // 1e-15 m: rounding of two centrelines 15 cm long.
+                    assert!(
+                        moved <= bound + 1e-15,
+                        "s = {s}: moved {moved:.3e} m > {bound:.3e} m"
+                    );
+                    if s > 0.0 {
+                        tightest = tightest.max(moved / bound);
+                    }
+                }
+                start += l;
+            }
+        }
+    }
+    // Not vacuous: some point moves by a sizeable part of its bound (measured 0.44), so a bound
+    // less than half as large fails here.
+    assert!(tightest > 0.1, "largest motion / bound {tightest:.3}");
+    println!("motion bounds: largest motion / bound {tightest:.3}");
+}
+
+/// A contact reused along a moving strand (its samples' clearances kept at a reference shape
+/// and skipped while they provably clear the scalp) finds at every shape exactly the contacts a
+/// fresh contact finds. Guides bent at random so that parts dive into the head (as above), then
+/// moved in 3,000 small steps (+-20 1/m in all) so that the reference is reused over several
+/// steps and recomputed (measured: 31,135 of 36,012 searches reuse it), on the ellipsoid and
+/// on its icosphere mesh. It fails when the cull ignores the motion since the reference
+/// (checked by hand); a bound too small by less than 2x goes unnoticed here, since these paths
+/// move points by far less than their bound, and is caught by
+/// `motion_bounds_hold_on_the_centreline` (motion up to 0.44 of the bound).
+#[test]
+fn a_contact_reused_along_a_moving_strand_finds_what_a_fresh_one_finds() {
+    let surfaces = head_surfaces();
+    let params = ContactParams::for_hair(HairType::GA1);
+    let models = straight_guides(6);
+    let mut next = uniform(13);
+    let steps = 3000;
+    for scalp in &surfaces {
+        let mut touching = 0;
+        for model in &models {
+            let mut reused = ScalpContact::new(params, scalp.clone(), model).unwrap();
+            let mut dynamics = generated(model);
+            let start: Vec<f64> = model.rest.iter().map(|k| k + 150.0 * next()).collect();
+            let towards: Vec<f64> = start.iter().map(|k| k + 20.0 * next()).collect();
+            for step in 0..=steps {
+                let t = step as f64 / steps as f64;
+                let q: Vec<f64> = start
+                    .iter()
+                    .zip(&towards)
+                    .map(|(a, b)| a + (b - a) * t)
+                    .collect();
+                let y = at_rest(&q);
+                let found: Vec<u64> = reused
+                    .evaluate(&y, &mut *dynamics)
+                    .iter()
+                    .map(|c| c.s.to_bits())
+                    .collect();
+                let mut fresh = ScalpContact::new(params, scalp.clone(), model).unwrap();
+                let expected: Vec<u64> = fresh
+                    .evaluate(&y, &mut *dynamics)
+                    .iter()
+                    .map(|c| c.s.to_bits())
+                    .collect();
+                assert_eq!(found, expected, "step {step}");
+                touching += found.len();
+            }
+        }
+        assert!(touching > 0, "no sample touches along the paths");
+        println!("reused contact: {touching} touching samples along the paths agree");
     }
 }

@@ -25,6 +25,7 @@
 use super::{add_jt_m_j, subtract_point_force, Centreline, ContactError, ContactParams};
 use crate::dynamics::{ContactUnsupported, Load, StrandDynamics};
 use crate::head::{Ellipsoid, Scalp};
+use crate::model::kinematics::motion_bounds;
 use crate::model::StrandModel;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
@@ -76,12 +77,34 @@ pub struct ScalpContact {
     scalp: Scalp,
     /// Arclengths of the sample points (m), increasing.
     samples: Vec<f64>,
+    /// The segment holding each sample and its arclength in it (m).
+    sample_segments: Vec<(usize, f64)>,
     /// Bound on the dip between samples on the rest shape (m).
     dip: f64,
+    /// Sample clearances at a reference shape, for the cull in `visit`.
+    reference: Reference,
     /// Contacts of the last evaluation.
     contacts: Vec<ScalpPoint>,
     /// Scratch for `J(s)`.
     jac: DMatrix<f64>,
+}
+
+/// How far the centreline may have moved before the samples' reference clearances are
+/// recomputed (m): the bound grows with every step of a moving strand, and a sample is skipped
+/// only while its reference clearance exceeds the bound plus the contact margin.
+const REFERENCE_MOTION: f64 = 5e-4;
+
+/// Lower bounds on the samples' clearances ([`Scalp::clearance`]) at one shape of the strand.
+/// Clearance is Lipschitz-1, so a sample whose reference clearance minus how far it can have
+/// moved since ([`motion_bounds`]) still exceeds the contact margin cannot touch: skipping it
+/// drops only what the distance test would drop (`tests/scalp_contact.rs` compares a contact
+/// reused along a moving strand with a fresh search at every shape).
+#[derive(Clone, Debug, Default)]
+struct Reference {
+    /// Curvatures of the reference shape (rad/m); empty before the first search.
+    q: Vec<f64>,
+    /// A lower bound on each sample's clearance there (m); NaN: none (never skips).
+    clearance: Vec<f64>,
 }
 
 /// One touching sample's force and its derivatives in the point and its velocity.
@@ -106,11 +129,23 @@ impl ScalpContact {
             check_ellipsoid(e)?;
         }
         let (samples, dip) = sample_arclengths(model, &scalp, params.strand_radius);
+        // As `Centreline::segment_of`: a segment start belongs to that segment.
+        let starts = model.segment_starts();
+        let inner = &starts[1..model.segments()];
+        let sample_segments = samples
+            .iter()
+            .map(|&s| {
+                let seg = inner.partition_point(|&x| x <= s);
+                (seg, (s - starts[seg]).clamp(0.0, model.lengths[seg]))
+            })
+            .collect();
         Ok(ScalpContact {
             params,
             scalp,
             samples,
+            sample_segments,
             dip,
+            reference: Reference::default(),
             contacts: Vec::new(),
             jac: DMatrix::zeros(0, 0),
         })
@@ -180,37 +215,7 @@ impl ScalpContact {
     ) {
         let dofs = y.len() / 2;
         let (q, v) = y.split_at(dofs);
-        let radius = self.params.strand_radius;
-        // Candidates from the O(1)-per-point centreline (it borrows the model), with a margin
-        // of 1e-3 r for rounding between it and the solver's own kinematics; the samples of a
-        // segment that provably clears the scalp by that margin are not looked at (the cull
-        // drops only samples the distance test would drop).
-        let candidates: Vec<f64> = {
-            let model = dynamics.model();
-            let line = Centreline::new(model, q);
-            let margin = radius * 1.001;
-            // One clearance per segment end, each shared by two segments.
-            let ends: Vec<f64> = (0..=model.segments())
-                .map(|k| self.scalp.clearance(&line.vertex(k)))
-                .collect();
-            let clear: Vec<bool> = model
-                .lengths
-                .iter()
-                .enumerate()
-                .map(|(k, &l)| Scalp::clear_of_curve(ends[k], ends[k + 1], l, margin))
-                .collect();
-            self.samples
-                .iter()
-                .copied()
-                .filter(|&s| {
-                    !clear[line.segment_of(s)]
-                        && self
-                            .scalp
-                            .distance(&line.at(s).0)
-                            .is_some_and(|d| d < margin)
-                })
-                .collect()
-        };
+        let candidates = self.candidates(dynamics.model(), q);
         self.contacts.clear();
         let mut jac = std::mem::take(&mut self.jac);
         let v = DVector::from_column_slice(v);
@@ -224,6 +229,63 @@ impl ScalpContact {
             }
         }
         self.jac = jac;
+    }
+
+    /// The arclengths of the samples that may touch the scalp at curvatures `q`.
+    ///
+    /// Candidates come from the O(1)-per-point centreline, with a margin of 1e-3 r for rounding
+    /// between it and the solver's own kinematics. Two culls skip samples that provably clear
+    /// the scalp by that margin (they drop only samples the distance test would drop): the
+    /// samples of a segment whose ends clear it by more than half its length, and those whose
+    /// clearance at the reference shape exceeds how far they can have moved since
+    /// ([`Reference`], recomputed once that bound passes [`REFERENCE_MOTION`]).
+    fn candidates(&mut self, model: &StrandModel, q: &[f64]) -> Vec<f64> {
+        let line = Centreline::new(model, q);
+        let margin = self.params.strand_radius * 1.001;
+        // One clearance per segment end, each shared by two segments.
+        let ends: Vec<f64> = (0..=model.segments())
+            .map(|k| self.scalp.clearance(&line.vertex(k)))
+            .collect();
+        let clear: Vec<bool> = model
+            .lengths
+            .iter()
+            .enumerate()
+            .map(|(k, &l)| Scalp::clear_of_curve(ends[k], ends[k + 1], l, margin))
+            .collect();
+        // Per-segment motion factors since the reference, while the tip's bound stays small.
+        let motion = (self.reference.q.len() == q.len())
+            .then(|| motion_bounds(model, &self.reference.q, q))
+            .filter(|m| model.length() * m[m.len() - 1] <= REFERENCE_MOTION);
+        if motion.is_none() {
+            self.reference = Reference {
+                q: q.to_vec(),
+                clearance: vec![f64::NAN; self.samples.len()],
+            };
+        }
+        let mut found = Vec::new();
+        for (i, (&s, &(seg, u))) in self.samples.iter().zip(&self.sample_segments).enumerate() {
+            if clear[seg] {
+                if motion.is_none() {
+                    // Lipschitz from the segment's ends: no point to evaluate.
+                    let l = model.lengths[seg];
+                    self.reference.clearance[i] = (ends[seg] - u).max(ends[seg + 1] - (l - u));
+                }
+                continue;
+            }
+            if let Some(m) = &motion {
+                if self.reference.clearance[i] - s * m[seg] > margin {
+                    continue;
+                }
+            }
+            let point = line.at(s).0;
+            if motion.is_none() {
+                self.reference.clearance[i] = self.scalp.clearance(&point);
+            }
+            if self.scalp.distance(&point).is_some_and(|d| d < margin) {
+                found.push(s);
+            }
+        }
+        found
     }
 
     /// The contact of the sample at arclength `s`, point `r` moving at `velocity`; `None`

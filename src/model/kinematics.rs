@@ -208,6 +208,37 @@ pub fn placement_at<S: Real>(model: &StrandModel, q: &[S], s: f64) -> Placement<
     start.then(&Darboux::of(model, q, seg).map(u))
 }
 
+/// How far any centreline point can move between curvatures `a` and `b` (rad/m, `q` layout):
+/// per segment `k`, a factor `m_k` such that the point at arclength `s` in segment `k` moves by
+/// at most `s m_k` (m), `m_k = sqrt(2) sum_{j <= k} |b_j - a_j| l_j` (segment `j`'s coordinates,
+/// which are its Darboux vector, and its length).
+///
+/// Why: the material frames `R_a`, `R_b` leave the same root frame and turn at the Darboux
+/// vectors `a_j`, `b_j` (`R' = R [w]`), so `P = R_b^T R_a` obeys
+/// `P' = (P - I)[a] - [b](P - I) + [a - b]`; the homogeneous part keeps the Frobenius norm, so
+/// `|t_a(s) - t_b(s)| <= |P - I|_F <= sqrt(2) int_0^s |a - b|`, and the point is the integral of
+/// the tangent. Tested against the kinematics in `tests/scalp_contact.rs`.
+pub fn motion_bounds(model: &StrandModel, a: &[f64], b: &[f64]) -> Vec<f64> {
+    let per = model.coords_per_segment();
+    let mut turning = 0.0;
+    model
+        .lengths
+        .iter()
+        .enumerate()
+        .map(|(k, &l)| {
+            let range = per * k..per * (k + 1);
+            let change = a[range.clone()]
+                .iter()
+                .zip(&b[range])
+                .map(|(x, y)| (x - y) * (x - y))
+                .sum::<f64>()
+                .sqrt();
+            turning += change * l;
+            std::f64::consts::SQRT_2 * turning
+        })
+        .collect()
+}
+
 /// Centreline point `r(s)` (m) and frame (columns `n0, n1, n2`) for plain `f64` states.
 pub fn centreline(model: &StrandModel, q: &[f64], s: f64) -> (Vector3<f64>, Matrix3<f64>) {
     let p = placement_at(model, q, s);
