@@ -83,6 +83,46 @@ fn slides_along_and_sticks_to_its_strand() {
     }
 }
 
+/// Combing against the hair: the contact slides back towards the root by at most
+/// `max_backtrack` (2 mm) per update and the tool is freed when it arrives at the root (past
+/// it the tool is over the scalp, where the strand cannot move). A contact made at the root
+/// itself holds.
+#[test]
+fn detaches_when_it_slides_back_to_the_root() {
+    let a = strand_a();
+    let strands = [Strand::from_points(&a)];
+    let mut tr = tracker();
+    tr.update(0.0, &at(0.0, -0.01), &strands, false);
+    assert_relative_eq!(tr.contact().unwrap().s, 0.01, epsilon = TOL);
+    // Towards the root and 1 mm past it, 1 mm per update.
+    let mut released = None;
+    for k in 1..=11 {
+        let y = -0.01 + 0.001 * k as f64;
+        match tr.update(0.001 * k as f64, &at(0.0, y), &strands, false) {
+            None => assert_relative_eq!(tr.contact().unwrap().s, -y, epsilon = TOL),
+            Some(ContactEvent::Detached { last, reason }) => {
+                released = Some((k, last, reason));
+                break;
+            }
+            other => panic!("update {k}: {other:?}"),
+        }
+    }
+    let (k, last, reason) = released.expect("freed at the root");
+    assert_eq!(reason, DetachReason::Root);
+    assert_eq!(k, 10, "freed on arriving at s = 0 (y = 0)");
+    assert_relative_eq!(last.s, 0.0, epsilon = TOL);
+
+    // Attached at the root itself: it holds there, and combs on towards the tip.
+    let mut tr = tracker();
+    assert!(matches!(
+        tr.update(0.0, &at(0.0, 0.0), &strands, false),
+        Some(ContactEvent::Attached(c)) if c.s.abs() < TOL
+    ));
+    assert_eq!(tr.update(0.001, &at(0.0, 0.0), &strands, false), None);
+    assert_eq!(tr.update(0.002, &at(0.0, -0.005), &strands, false), None);
+    assert_relative_eq!(tr.contact().unwrap().s, 0.005, epsilon = TOL);
+}
+
 #[test]
 fn detaches_at_the_tip_then_rearms_after_leaving() {
     let a = strand_a();

@@ -3,8 +3,10 @@
 //! Free: the first tooth–strand collision attaches the tool to that strand at arclength `s_c`.
 //! Attached: every update re-projects the attached tooth onto the same strand near the previous
 //! `s_c` (a window that mostly moves forward), so the contact slides along the strand and never
-//! jumps to another strand. Reaching the tip (`s_c >= L`), a detach request, an invalid input or
-//! a runaway separation frees the tool. Released: the tool must leave contact with every strand
+//! jumps to another strand. Reaching the tip (`s_c >= L`), sliding back to the root (`s_c = 0`:
+//! the tool has passed the root, where the strand cannot move and a damper on the tool's
+//! velocity would be felt against the scalp), a detach request, an invalid input or a runaway
+//! separation frees the tool. Released: the tool must leave contact with every strand
 //! (and a short cooldown must pass) before it can attach again, so it does not snap straight back
 //! onto the strand it has just combed out.
 
@@ -108,6 +110,9 @@ impl Contact {
 pub enum DetachReason {
     /// The contact reached the tip: the strand has been combed over its whole length.
     Tip,
+    /// The contact slid back to the root: the tool has moved past the strand's root (combing
+    /// against the hair), where it touches the scalp, not the strand.
+    Root,
     /// The user asked (detach button or [`ContactTracker::request_detach`]).
     Requested,
     /// The tool moved farther than [`ContactConfig::max_separation`] from the strand.
@@ -160,7 +165,8 @@ pub struct ContactConfig {
     /// How far (m) the contact may move towards the tip in one update; bounds the search so a
     /// curly strand looping back near the tooth cannot make the contact jump along it.
     pub max_advance: f64,
-    /// `s_c >= L - tip_tolerance` (m) counts as reaching the tip.
+    /// `s_c >= L - tip_tolerance` (m) counts as reaching the tip, and `s_c <= tip_tolerance`,
+    /// arrived at from farther along, as reaching the root.
     pub tip_tolerance: f64,
     /// Release when the tooth axis is farther than this (m) from the strand (a runaway);
     /// `f64::INFINITY` to stick whatever happens, as the paper does.
@@ -289,6 +295,10 @@ impl ContactTracker {
                 }
                 if contact.s >= contact.length - self.config.tip_tolerance {
                     return release(self, contact, DetachReason::Tip);
+                }
+                // Only arriving at the root releases: an attach right at the root holds.
+                if contact.s <= self.config.tip_tolerance && prev.s > self.config.tip_tolerance {
+                    return release(self, contact, DetachReason::Root);
                 }
                 self.state = ContactState::Attached(contact);
                 None
