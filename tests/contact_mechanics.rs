@@ -817,3 +817,69 @@ fn brush_teeth_move_linearly_over_a_frame() {
         assert_eq!(at0.radius, c0.radius);
     }
 }
+
+/// A contact reused along a moving strand and moving teeth (its teeth's distances kept at a
+/// reference state, far teeth skipped while they provably stay out of reach) finds at every
+/// state exactly the contacts a fresh contact finds. Eight teeth around the curly strand, 0.1
+/// to 0.8 mm out of reach. First the teeth stand still while the strand swings about its root
+/// (the first segment bending on by 0.014 1/m per state, 3,000 states, the reference kept over
+/// two or three); then the strand stands still while the teeth close in by 1.5 times their
+/// distance over 400 states (set anew with `set_motion`). It fails when the cull ignores the
+/// teeth's travel since the reference (checked by hand). Ignoring the strand's motion goes
+/// unnoticed here (the reference's own slack, up to half the 0.25 mm spacing, covers what the
+/// strand moves within one reference); `kinematics::motion_bounds` itself is checked in
+/// `tests/scalp_contact.rs`.
+#[test]
+fn a_contact_reused_along_moving_teeth_finds_what_a_fresh_one_finds() {
+    let h = helix(8);
+    let params = ContactParams::for_hair(HairType::H1);
+    let duration = 0.02;
+    let (mut start, mut end) = (Vec::new(), Vec::new());
+    for k in 0..8 {
+        let angle = k as f64 * std::f64::consts::FRAC_PI_4;
+        let side = Vector3::z() * angle.cos() + h.axis.cross(&Vector3::z()) * angle.sin();
+        let away = 1e-4 * (k as f64 + 1.0);
+        start.push(h.tooth(side, -away, params.strand_radius));
+        end.push(h.tooth(side, 0.5 * away, params.strand_radius));
+    }
+    let still = TeethMotion::still(start.clone()).unwrap();
+    let closing = TeethMotion::new(0.0, start, duration, end).unwrap();
+    let mut reused = TeethContact::new(params, still.clone()).unwrap();
+    let mut dynamics = generated(&h.model);
+    let key = |c: &ContactPoint| (c.tooth, c.s.to_bits());
+    let mut check = |reused: &mut TeethContact, motion: &TeethMotion, t: f64, q: &[f64]| {
+        let y = at_rest(q);
+        let found: Vec<_> = reused
+            .evaluate(t, &y, &mut *dynamics)
+            .iter()
+            .map(key)
+            .collect();
+        let mut fresh = TeethContact::new(params, motion.clone()).unwrap();
+        let expected: Vec<_> = fresh
+            .evaluate(t, &y, &mut *dynamics)
+            .iter()
+            .map(key)
+            .collect();
+        assert_eq!(found, expected, "at t = {t}");
+        found.len()
+    };
+    let (mut moving_strand, mut moving_teeth) = (0, 0);
+    let states = 3000;
+    let mut q = h.q.clone();
+    for i in 0..=states {
+        // The first segment bends on: everything beyond it swings about the root.
+        q = h.q.clone();
+        q[1] += 0.014 * i as f64;
+        moving_strand += check(&mut reused, &still, 0.0, &q);
+    }
+    reused.set_motion(closing.clone());
+    for i in 0..=400 {
+        moving_teeth += check(&mut reused, &closing, duration * i as f64 / 400.0, &q);
+    }
+    // Not vacuous: contacts appear in both phases (measured: see the print).
+    assert!(
+        moving_strand > 0 && moving_teeth > 0,
+        "{moving_strand} {moving_teeth}"
+    );
+    println!("reused teeth contact agrees: {moving_strand} contacts while the strand moves, {moving_teeth} while the teeth move");
+}

@@ -32,7 +32,8 @@ pub use scalp::{ScalpContact, ScalpPoint};
 pub use teeth::{distance_minima, Centreline, TeethMotion, ToothState};
 
 use crate::dynamics::{ContactUnsupported, Load, StrandDynamics};
-use crate::model::HairType;
+use crate::model::kinematics::motion_bounds;
+use crate::model::{HairType, StrandModel};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 /// Invalid input to the contact model.
@@ -222,6 +223,77 @@ pub struct TeethContact {
     contacts: Vec<ContactPoint>,
     /// Scratch for `J(s)`.
     jac: DMatrix<f64>,
+    /// The teeth's distances at a reference state, for skipping far teeth in `visit`.
+    reference: ToothReference,
+}
+
+/// Spacing (m) of the centreline points from which [`ToothReference`] bounds each tooth's
+/// distance: the bound is at most half of it below the true distance.
+const REFERENCE_SPACING: f64 = 2.5e-4;
+/// How far (m) the centreline may have moved since the reference before it is recomputed.
+const REFERENCE_MOTION: f64 = 2.5e-4;
+
+/// Lower bounds on the distance between each tooth's axis and the whole centreline at a
+/// reference state and time. From there the strand's points move by at most
+/// [`motion_bounds`] (at most `L` times its tip factor) and a tooth's axis by at most its
+/// faster end's speed times the time since, so a tooth whose bound minus both still exceeds its
+/// reach has no distance minimum within reach: skipping it drops only what
+/// [`distance_minima`] would not find (`tests/contact_mechanics.rs` compares a contact reused
+/// along a moving strand and teeth with a fresh search at every state).
+#[derive(Clone, Debug, Default)]
+struct ToothReference {
+    /// Curvatures (rad/m) of the reference state; empty: none.
+    q: Vec<f64>,
+    /// Its time (s).
+    t: f64,
+    /// Per tooth, a lower bound on its axis' distance to the centreline there (m).
+    distance: Vec<f64>,
+}
+
+impl ToothReference {
+    /// The bounds for `motion`'s teeth at time `t` against `line` (curvatures `q`), from points
+    /// at most [`REFERENCE_SPACING`] apart along each segment: a point between two of them
+    /// `l_c` apart in arclength is at most `l_c` away from both together, so its distance is
+    /// at least `(d_a + d_b - l_c) / 2`.
+    fn new(
+        line: &Centreline<'_>,
+        model: &StrandModel,
+        q: &[f64],
+        motion: &TeethMotion,
+        t: f64,
+    ) -> Self {
+        let starts = model.segment_starts();
+        // (arclength, point) per piece end; each segment's pieces shorter than the spacing.
+        let mut pieces: Vec<(f64, Vector3<f64>)> = Vec::new();
+        for (seg, &l) in model.lengths.iter().enumerate() {
+            let n = ((l / REFERENCE_SPACING).ceil() as usize).max(1);
+            let first = usize::from(seg > 0);
+            for i in first..=n {
+                let s = if i == n {
+                    starts[seg + 1]
+                } else {
+                    starts[seg] + l * i as f64 / n as f64
+                };
+                pieces.push((s, line.at(s).0));
+            }
+        }
+        let distance = (0..motion.len())
+            .map(|k| {
+                let tooth = motion.tooth(k, t);
+                let d: Vec<f64> = pieces.iter().map(|(_, p)| tooth.distance(p)).collect();
+                pieces
+                    .windows(2)
+                    .zip(d.windows(2))
+                    .map(|(p, d)| 0.5 * (d[0] + d[1] - (p[1].0 - p[0].0)))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect();
+        ToothReference {
+            q: q.to_vec(),
+            t,
+            distance,
+        }
+    }
 }
 
 impl TeethContact {
@@ -234,6 +306,7 @@ impl TeethContact {
             time: 0.0,
             contacts: Vec::new(),
             jac: DMatrix::zeros(0, 0),
+            reference: ToothReference::default(),
         })
     }
 
@@ -250,6 +323,7 @@ impl TeethContact {
     /// Hands over the next frame of the teeth's motion.
     pub fn set_motion(&mut self, motion: TeethMotion) {
         self.motion = motion;
+        self.reference = ToothReference::default();
     }
 
     /// The contacts of the last evaluation (residual, Jacobian or [`evaluate`](Self::evaluate)).
@@ -291,8 +365,10 @@ impl TeethContact {
         // Candidates first (the search borrows the model), then forces with the solver's J.
         let length = dynamics.model().length();
         let candidates: Vec<(usize, f64, Vector3<f64>, f64)> = {
-            let line = Centreline::new(dynamics.model(), q);
-            let found = (0..self.motion.len()).flat_map(|k| {
+            let model = dynamics.model();
+            let line = Centreline::new(model, q);
+            let near = self.near_teeth(&line, model, q, t);
+            let found = (0..self.motion.len()).filter(|&k| near[k]).flat_map(|k| {
                 let tooth = self.motion.tooth(k, t);
                 let minima = distance_minima(&line, &tooth, tooth.radius + radius);
                 minima.into_iter().map(move |s| (k, s))
@@ -323,6 +399,41 @@ impl TeethContact {
             }
         }
         self.jac = jac;
+    }
+
+    /// Which teeth may come within reach of the strand at `(t, q)`: all but those the
+    /// [`ToothReference`] rules out (recomputed here when missing or when the strand may have
+    /// moved more than [`REFERENCE_MOTION`] since).
+    fn near_teeth(
+        &mut self,
+        line: &Centreline<'_>,
+        model: &StrandModel,
+        q: &[f64],
+        t: f64,
+    ) -> Vec<bool> {
+        let moved = (self.reference.q.len() == q.len())
+            .then(|| {
+                let m = motion_bounds(model, &self.reference.q, q);
+                model.length() * m[m.len() - 1]
+            })
+            .filter(|&m| m <= REFERENCE_MOTION);
+        let moved = match moved {
+            Some(m) => m,
+            None => {
+                self.reference = ToothReference::new(line, model, q, &self.motion, t);
+                0.0
+            }
+        };
+        let radius = self.params.strand_radius;
+        let elapsed = (t - self.reference.t).abs();
+        (0..self.motion.len())
+            .map(|k| {
+                let tooth = self.motion.tooth(k, t);
+                let travel = tooth.va.norm().max(tooth.vb.norm()) * elapsed;
+                // 1e-12 m: rounding of the bounds' sums.
+                self.reference.distance[k] - moved - travel <= tooth.radius + radius + 1e-12
+            })
+            .collect()
     }
 
     /// The minima `(tooth, s)` with their weights: where teeth of one body have minima within
