@@ -411,14 +411,9 @@ impl TeethContact {
         q: &[f64],
         t: f64,
     ) -> Vec<bool> {
-        let moved = (self.reference.q.len() == q.len())
-            .then(|| {
-                let m = motion_bounds(model, &self.reference.q, q);
-                model.length() * m[m.len() - 1]
-            })
-            .filter(|&m| m <= REFERENCE_MOTION);
+        let moved = motion_since(model, &self.reference.q, q, REFERENCE_MOTION);
         let moved = match moved {
-            Some(m) => m,
+            Some(m) => model.length() * m[m.len() - 1],
             None => {
                 self.reference = ToothReference::new(line, model, q, &self.motion, t);
                 0.0
@@ -684,6 +679,15 @@ impl Load for TeethContact {
             }
         });
     }
+}
+
+/// The [`motion_bounds`] factors from curvatures `reference` to `q`, while a reference exists
+/// (`reference` as long as `q`) and the tip may have moved at most `limit` (m); `None`: the
+/// caller recomputes its reference at `q`. Shared by the scalp's and the teeth's culls.
+fn motion_since(model: &StrandModel, reference: &[f64], q: &[f64], limit: f64) -> Option<Vec<f64>> {
+    (reference.len() == q.len())
+        .then(|| motion_bounds(model, reference, q))
+        .filter(|m| model.length() * m[m.len() - 1] <= limit)
 }
 
 /// Subtracts the generalised force `J^T f` of the point force `f` (N) from the dynamic rows

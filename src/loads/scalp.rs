@@ -22,10 +22,11 @@
 //! `g - r`, normal force along the level's normal `n`, penetration rate `-n . v` (the scalp is
 //! still), slip `(I - n n^T) v`. All SI.
 
-use super::{add_jt_m_j, subtract_point_force, Centreline, ContactError, ContactParams};
+use super::{
+    add_jt_m_j, motion_since, subtract_point_force, Centreline, ContactError, ContactParams,
+};
 use crate::dynamics::{ContactUnsupported, Load, StrandDynamics};
 use crate::head::{Ellipsoid, Scalp};
-use crate::model::kinematics::motion_bounds;
 use crate::model::StrandModel;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
@@ -96,9 +97,10 @@ const REFERENCE_MOTION: f64 = 5e-4;
 
 /// Lower bounds on the samples' clearances ([`Scalp::clearance`]) at one shape of the strand.
 /// Clearance is Lipschitz-1, so a sample whose reference clearance minus how far it can have
-/// moved since ([`motion_bounds`]) still exceeds the contact margin cannot touch: skipping it
-/// drops only what the distance test would drop (`tests/scalp_contact.rs` compares a contact
-/// reused along a moving strand with a fresh search at every shape).
+/// moved since ([`motion_bounds`](crate::model::kinematics::motion_bounds)) still exceeds the
+/// contact margin cannot touch: skipping it drops only what the distance test would drop
+/// (`tests/scalp_contact.rs` compares a contact reused along a moving strand with a fresh
+/// search at every shape).
 #[derive(Clone, Debug, Default)]
 struct Reference {
     /// Curvatures of the reference shape (rad/m); empty before the first search.
@@ -253,9 +255,7 @@ impl ScalpContact {
             .map(|(k, &l)| Scalp::clear_of_curve(ends[k], ends[k + 1], l, margin))
             .collect();
         // Per-segment motion factors since the reference, while the tip's bound stays small.
-        let motion = (self.reference.q.len() == q.len())
-            .then(|| motion_bounds(model, &self.reference.q, q))
-            .filter(|m| model.length() * m[m.len() - 1] <= REFERENCE_MOTION);
+        let motion = motion_since(model, &self.reference.q, q, REFERENCE_MOTION);
         if motion.is_none() {
             self.reference = Reference {
                 q: q.to_vec(),
